@@ -1,0 +1,170 @@
+"""TOML configuration <-> :class:`~gearcad.design.DriveDesign`, templates and the key reference.
+
+A configuration file has one table per input section (``[drive]``,
+``[hob]``, ...) and an optional ``[meta]`` table (``name``,
+``description``). Every key is checked: unknown keys, wrong types and
+non-finite numbers are errors that name the key, so a typo never passes
+silently.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+import typing
+from dataclasses import MISSING, fields
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from gearcad.design import DriveDesign
+from gearcad.errors import DesignError
+
+__all__ = ["META_KEYS", "design_from_dict", "load_config", "config_reference", "template_names", "template_path",
+           "section_types"]
+
+META_KEYS = {"name": "short name of the design (default: the file name)", "description": "one line shown by `gearcad templates`"}
+
+
+def section_types() -> dict[str, type]:
+    """Configuration section name -> input dataclass, in file order."""
+    hints = typing.get_type_hints(DriveDesign)
+    return {f.name: hints[f.name] for f in fields(DriveDesign)}
+
+
+def _coerce(key: str, value: Any, annotation: Any) -> Any:
+    """Check a TOML value against a field annotation; ints are accepted for floats."""
+    args = typing.get_args(annotation)
+    optional = type(None) in args
+    base = [a for a in args if a is not type(None)] if args and typing.get_origin(annotation) is not list else [annotation]
+    target = base[0] if base else annotation
+    origin = typing.get_origin(target)
+    if optional and value is None:
+        return None
+    if target is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise DesignError(key, f"must be a number, got {value!r}")
+        if not math.isfinite(value):
+            raise DesignError(key, f"must be finite, got {value!r}")
+        return float(value)
+    if target is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise DesignError(key, f"must be a whole number, got {value!r}")
+        return value
+    if target is bool:
+        if not isinstance(value, bool):
+            raise DesignError(key, f"must be true or false, got {value!r}")
+        return value
+    if target is str:
+        if not isinstance(value, str):
+            raise DesignError(key, f"must be a string, got {value!r}")
+        return value
+    if origin is list:
+        (item,) = typing.get_args(target)
+        if not isinstance(value, list):
+            raise DesignError(key, f"must be a list, got {value!r}")
+        return [_coerce(f"{key}[{i}]", v, item) for i, v in enumerate(value)]
+    raise DesignError(key, f"unsupported type {annotation!r}")  # pragma: no cover
+
+
+def design_from_dict(data: dict[str, Any]) -> DriveDesign:
+    """Build and validate a design from a parsed configuration."""
+    sections = section_types()
+    unknown = [k for k in data if k not in sections and k != "meta"]
+    if unknown:
+        raise DesignError(unknown[0], f"unknown section; allowed: {', '.join(['meta', *sections])}")
+    meta = data.get("meta", {})
+    if not isinstance(meta, dict):
+        raise DesignError("meta", "must be a table")
+    for k, v in meta.items():
+        if k not in META_KEYS:
+            raise DesignError(f"meta.{k}", f"unknown key; allowed: {', '.join(META_KEYS)}")
+        if not isinstance(v, str):
+            raise DesignError(f"meta.{k}", "must be a string")
+    built = {}
+    for name, cls in sections.items():
+        table = data.get(name, {})
+        if not isinstance(table, dict):
+            raise DesignError(name, "must be a table of keys")
+        hints = typing.get_type_hints(cls)
+        known = {f.name for f in fields(cls)}
+        for k in table:
+            if k not in known:
+                raise DesignError(f"{name}.{k}", f"unknown key; allowed: {', '.join(sorted(known))}")
+        values = {k: _coerce(f"{name}.{k}", v, hints[k]) for k, v in table.items()}
+        built[name] = cls(**values)
+    return DriveDesign(**built)
+
+
+def read_toml(path: str | Path) -> dict[str, Any]:
+    path = Path(path)
+    if not path.is_file():
+        raise DesignError("config", f"no such file: {path}")
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise DesignError("config", f"{path}: not valid TOML ({exc})") from None
+    except UnicodeDecodeError:
+        raise DesignError("config", f"{path}: not a UTF-8 text file") from None
+
+
+def load_config(path: str | Path) -> tuple[DriveDesign, dict[str, str]]:
+    """Read a TOML file; returns the design and its ``[meta]`` table (name defaults to the file stem)."""
+    data = read_toml(path)
+    design = design_from_dict(data)
+    meta = {"name": Path(path).stem, "description": ""}
+    meta.update(data.get("meta", {}))
+    return design, meta
+
+
+# ---------------------------------------------------------------------------
+# Templates
+
+
+def _template_dir() -> Path:
+    here = Path(__file__).resolve().parent
+    repo = here.parent / "templates"
+    if repo.is_dir():
+        return repo
+    return Path(str(resources.files("gearcad") / "templates"))
+
+
+def template_names() -> list[str]:
+    return sorted(p.stem for p in _template_dir().glob("*.toml"))
+
+
+def template_path(name: str) -> Path:
+    path = _template_dir() / f"{name}.toml"
+    if not path.is_file():
+        raise DesignError("template", f"unknown template {name!r}; available: {', '.join(template_names())}")
+    return path
+
+
+# ---------------------------------------------------------------------------
+# Reference documentation generated from the dataclasses
+
+
+def _fmt_default(f) -> str:
+    if f.default is not MISSING:
+        return "derived" if f.default is None else repr(f.default).replace("'", '"')
+    if f.default_factory is not MISSING:  # type: ignore[misc]
+        v = f.default_factory()  # type: ignore[misc]
+        return repr(v)
+    return "required"
+
+
+def config_reference() -> str:
+    """Markdown table of every configuration key: unit, default, meaning."""
+    unit_names = {"m": "module", "mm": "mm", "deg": "degree", "-": "-"}
+    lines = ["| key | unit | default | meaning |", "| --- | --- | --- | --- |"]
+    for k, doc in META_KEYS.items():
+        lines.append(f"| `meta.{k}` | - | - | {doc} |")
+    for name, cls in section_types().items():
+        for f in fields(cls):
+            unit = unit_names.get(f.metadata.get("unit", "-"), f.metadata.get("unit", "-"))
+            doc = f.metadata.get("doc", "")
+            choices = f.metadata.get("choices")
+            if choices:
+                doc += " (one of " + ", ".join(f"`{c}`" for c in choices) + ")"
+            lines.append(f"| `{name}.{f.name}` | {unit} | {_fmt_default(f)} | {doc} |")
+    return "\n".join(lines)

@@ -1,0 +1,353 @@
+"""The drive design: user inputs, their validation and every derived quantity.
+
+Inputs live in small frozen dataclasses, one per configuration section. Each
+field carries its unit, default and a one-line description in its metadata,
+from which the configuration reference is generated (``gearcad.config``), so
+the documentation cannot drift from the code.
+
+User units: lengths of tooth geometry in modules (``m``), other lengths in mm,
+angles in degrees. :class:`DriveDesign` resolves everything to mm and rad.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from functools import cached_property
+from typing import Any
+
+from gearcad.errors import DesignError
+from gearcad.geometry.rack import CTCRack
+
+__all__ = [
+    "CutterInputs",
+    "DriveDesign",
+    "DriveInputs",
+    "FlexsplineInputs",
+    "HobInputs",
+    "RigidInputs",
+    "SamplingInputs",
+    "param",
+]
+
+
+def param(default: Any, unit: str, doc: str, *, minimum: float | None = None, maximum: float | None = None,
+          exclusive_minimum: bool = False, choices: tuple | None = None) -> Any:
+    """A documented input field (unit ``"m"`` means multiples of the module)."""
+    meta = {"unit": unit, "doc": doc, "minimum": minimum, "maximum": maximum,
+            "exclusive_minimum": exclusive_minimum, "choices": choices}
+    if isinstance(default, list):
+        return field(default_factory=lambda: list(default), metadata=meta)
+    return field(default=default, metadata=meta)
+
+
+@dataclass(frozen=True)
+class DriveInputs:
+    """``[drive]``: the gear set."""
+
+    module: float = param(0.5, "mm", "module of both splines", minimum=0.0, exclusive_minimum=True, maximum=20.0)
+    flexspline_teeth: int = param(160, "-", "teeth of the flexspline (external)", minimum=20, maximum=2000)
+    rigid_teeth: int = param(162, "-", "teeth of the rigid spline (internal); more than the flexspline", minimum=22, maximum=2004)
+    deformation_coefficient: float = param(
+        1.0, "-", "kappa: radial deformation w0 = kappa * m * (z_c - z_f) / 2", minimum=0.0, exclusive_minimum=True, maximum=3.0
+    )
+    waves: int = param(2, "-", "lobes of the wave generator; the tooth difference must be a multiple of it", minimum=2, maximum=2)
+
+
+@dataclass(frozen=True)
+class HobInputs:
+    """``[hob]``: the CTC basic rack the flexspline is hobbed with.
+
+    Give either the design inputs (pressure angle, tooth thickness, tangent
+    heights) or the arc centres ``tip_center``/``root_center`` (the source's
+    l_f, e_f and l_a, e_a); never both.
+    """
+
+    pressure_angle: float = param(20.0, "deg", "inclination of the common tangent to the tooth axis", minimum=5.0, maximum=45.0,
+                                  exclusive_minimum=True)
+    tip_radius: float = param(1.3, "m", "rho_f, radius of the convex tip arc", minimum=0.0, exclusive_minimum=True)
+    root_radius: float = param(1.4, "m", "rho_a, radius of the concave root arc", minimum=0.0, exclusive_minimum=True)
+    addendum: float = param(0.9, "m", "hob tip height above the datum line (cuts the flexspline root)", minimum=0.0,
+                            exclusive_minimum=True)
+    dedendum: float = param(0.95, "m", "hob root depth below the datum line", minimum=0.0, exclusive_minimum=True)
+    tooth_thickness: float | None = param(None, "m", "tooth thickness on the datum line; default pi/2 (half the pitch)",
+                                          minimum=0.0, exclusive_minimum=True)
+    tip_tangent_height: float | None = param(None, "m", "height of tangent point B above the datum; default 0.25",
+                                             minimum=0.0, exclusive_minimum=True)
+    root_tangent_height: float | None = param(None, "m", "depth of tangent point C below the datum; default 0.25",
+                                              minimum=0.0, exclusive_minimum=True)
+    tip_center: list[float] | None = param(None, "m", "[l_f, e_f]: tip-arc centre at (-l_f, e_f) in the hob frame (source form)")
+    root_center: list[float] | None = param(None, "m", "[l_a, e_a]: root-arc centre at (pi*m/2 + l_a, e_a) in the hob frame")
+    profile_shift: float = param(0.0, "-", "profile shift coefficient x: hob datum x*m outside the rolling line",
+                                 minimum=-1.0, maximum=1.0)
+
+
+@dataclass(frozen=True)
+class FlexsplineInputs:
+    """``[flexspline]``: tooth heights of the flexspline."""
+
+    addendum: float = param(0.8, "m", "tip circle above the (shifted) pitch circle: r_tip = r + (x + addendum) m",
+                            minimum=0.0, exclusive_minimum=True)
+
+
+@dataclass(frozen=True)
+class RigidInputs:
+    """``[rigid]``: the rigid (circular) spline."""
+
+    addendum: float = param(0.75, "m", "tip (inner) circle inside the pitch circle: r_tip = r - addendum * m",
+                            minimum=0.0, exclusive_minimum=True)
+    clearance: float = param(0.1, "m", "radial clearance at the rigid root: the conjugate is generated by the flexspline "
+                             "tooth extended this far beyond its tip", minimum=0.0)
+    center_distance: float | None = param(None, "mm", "centre distance C of the internal-gear model; default w0",
+                                          minimum=0.0, exclusive_minimum=True)
+
+
+@dataclass(frozen=True)
+class CutterInputs:
+    """``[cutter]``: the pinion (shaper) cutter for the rigid spline."""
+
+    teeth: int | None = param(None, "-", "cutter teeth; default min(round(75 mm / m), z_c // 2), at least 12",
+                              minimum=8, maximum=1000)
+    clearance: float = param(0.1, "m", "radial clearance of the cutter root below the rigid-spline tip circle", minimum=0.0)
+
+
+@dataclass(frozen=True)
+class SamplingInputs:
+    """``[sampling]``: output resolution of the profiles."""
+
+    points_per_flank: int = param(600, "-", "samples per half tooth in the CSV files and checks", minimum=50, maximum=100000)
+
+
+# Default tangent-point heights (modules): a short common tangent around the datum
+# line, so that both arcs take part in the working depth as in a true CTC tooth.
+DEFAULT_TANGENT_HEIGHT = 0.25
+
+# Shaper cutters of this pitch diameter are the common workshop size.
+PRACTICAL_CUTTER_DIAMETER_MM = 75.0
+
+
+@dataclass(frozen=True)
+class DriveDesign:
+    """A validated harmonic-drive tooth design with all derived values in mm and rad."""
+
+    drive: DriveInputs = field(default_factory=DriveInputs)
+    hob: HobInputs = field(default_factory=HobInputs)
+    flexspline: FlexsplineInputs = field(default_factory=FlexsplineInputs)
+    rigid: RigidInputs = field(default_factory=RigidInputs)
+    cutter: CutterInputs = field(default_factory=CutterInputs)
+    sampling: SamplingInputs = field(default_factory=SamplingInputs)
+
+    def __post_init__(self):
+        for section in fields(self):
+            check_section(section.name, getattr(self, section.name))
+        self._check_cross_constraints()
+        _ = self.rack  # builds and validates the rack
+
+    # --- primary -------------------------------------------------------
+    @property
+    def module(self) -> float:
+        return float(self.drive.module)
+
+    @property
+    def z_f(self) -> int:
+        return int(self.drive.flexspline_teeth)
+
+    @property
+    def z_c(self) -> int:
+        return int(self.drive.rigid_teeth)
+
+    # --- drive ---------------------------------------------------------
+    @property
+    def w0(self) -> float:
+        """Radial deformation of the neutral line at the major axis (mm)."""
+        return self.drive.deformation_coefficient * self.module * (self.z_c - self.z_f) / 2.0
+
+    @property
+    def center_distance(self) -> float:
+        """C of the internal-gear model (mm)."""
+        return float(self.rigid.center_distance) if self.rigid.center_distance is not None else self.w0
+
+    @property
+    def ratio_rigid_fixed(self) -> float:
+        """Wave generator : flexspline with the rigid spline fixed (negative: opposite sense)."""
+        return -self.z_f / (self.z_c - self.z_f)
+
+    @property
+    def ratio_flexspline_fixed(self) -> float:
+        """Wave generator : rigid spline with the flexspline fixed."""
+        return self.z_c / (self.z_c - self.z_f)
+
+    # --- radii ---------------------------------------------------------
+    @property
+    def flexspline_pitch_radius(self) -> float:
+        return self.module * self.z_f / 2.0
+
+    @property
+    def rigid_pitch_radius(self) -> float:
+        return self.module * self.z_c / 2.0
+
+    @property
+    def shift(self) -> float:
+        """Profile shift x*m (mm)."""
+        return self.hob.profile_shift * self.module
+
+    @property
+    def flexspline_tip_radius(self) -> float:
+        return self.flexspline_pitch_radius + self.shift + self.flexspline.addendum * self.module
+
+    @property
+    def flexspline_root_radius(self) -> float:
+        """Root circle cut by the hob's tip land."""
+        return self.flexspline_pitch_radius + self.shift - self.hob.addendum * self.module
+
+    @property
+    def flexspline_generating_tip_radius(self) -> float:
+        """Flexspline tip extended by the rigid clearance: the 'cutter' of the rigid conjugate."""
+        return self.flexspline_tip_radius + self.rigid.clearance * self.module
+
+    @property
+    def rolling_radii(self) -> tuple[float, float]:
+        """Rolling radii (flexspline, rigid) of the internal-gear model for centre distance C."""
+        dz = self.z_c - self.z_f
+        c = self.center_distance
+        return c * self.z_f / dz, c * self.z_c / dz
+
+    @property
+    def rigid_tip_radius(self) -> float:
+        return self.rigid_pitch_radius - self.rigid.addendum * self.module
+
+    @property
+    def rigid_root_radius(self) -> float:
+        """Depth the generating flexspline tip reaches in the internal-gear model."""
+        return self.center_distance + self.flexspline_generating_tip_radius
+
+    # --- cutter --------------------------------------------------------
+    @property
+    def cutter_teeth(self) -> int:
+        if self.cutter.teeth is not None:
+            return int(self.cutter.teeth)
+        return max(12, min(round(PRACTICAL_CUTTER_DIAMETER_MM / self.module), self.z_c // 2))
+
+    @property
+    def cutter_pitch_radius(self) -> float:
+        return self.module * self.cutter_teeth / 2.0
+
+    @property
+    def cutter_center_distance(self) -> float:
+        return self.rigid_pitch_radius - self.cutter_pitch_radius
+
+    # --- the hob -------------------------------------------------------
+    @cached_property
+    def rack(self) -> CTCRack:
+        m, h = self.module, self.hob
+        explicit = h.tip_center is not None or h.root_center is not None
+        if explicit:
+            if h.tip_center is None or h.root_center is None:
+                raise DesignError(("hob.tip_center", "hob.root_center"), "give both arc centres or neither")
+            given = [k for k in ("tooth_thickness", "tip_tangent_height", "root_tangent_height") if getattr(h, k) is not None]
+            if given:
+                raise DesignError(tuple(f"hob.{k}" for k in given),
+                                  "cannot be combined with hob.tip_center/root_center (they fix the tangent line)")
+            for key in ("tip_center", "root_center"):
+                v = getattr(h, key)
+                if len(v) != 2 or not all(isinstance(x, (int, float)) and math.isfinite(x) for x in v):
+                    raise DesignError(f"hob.{key}", f"must be two finite numbers [l, e] in modules, got {v!r}")
+            return CTCRack.from_centers(
+                m, h.tip_radius * m, h.tip_center[0] * m, h.tip_center[1] * m,
+                h.root_radius * m, h.root_center[0] * m, h.root_center[1] * m, h.addendum * m, h.dedendum * m,
+            )
+        thickness = (h.tooth_thickness if h.tooth_thickness is not None else math.pi / 2) * m
+        hb = (h.tip_tangent_height if h.tip_tangent_height is not None else DEFAULT_TANGENT_HEIGHT) * m
+        hc = (h.root_tangent_height if h.root_tangent_height is not None else DEFAULT_TANGENT_HEIGHT) * m
+        if not thickness < math.pi * m:
+            raise DesignError("hob.tooth_thickness", f"must be less than the pitch pi = {math.pi:.4f} m")
+        return CTCRack.from_design(m, math.radians(h.pressure_angle), h.tip_radius * m, h.root_radius * m,
+                                   h.addendum * m, h.dedendum * m, thickness, hb, hc)
+
+    # --- validation ----------------------------------------------------
+    def _check_cross_constraints(self) -> None:
+        d, m = self.drive, self.module
+        dz = self.z_c - self.z_f
+        if dz <= 0:
+            raise DesignError(("drive.rigid_teeth", "drive.flexspline_teeth"),
+                              f"the rigid spline needs more teeth than the flexspline (got {self.z_c} <= {self.z_f})")
+        if dz % d.waves:
+            raise DesignError(("drive.rigid_teeth", "drive.flexspline_teeth"),
+                              f"the tooth difference {dz} must be a multiple of drive.waves = {d.waves}")
+        if self.hob.profile_shift * m + self.flexspline.addendum * m <= -self.hob.addendum * m:
+            raise DesignError(("flexspline.addendum", "hob.profile_shift"), "the flexspline tip lies inside its root circle")
+        gen = self.flexspline.addendum + self.rigid.clearance
+        if not gen < self.hob.dedendum:
+            raise DesignError(
+                ("flexspline.addendum", "rigid.clearance", "hob.dedendum"),
+                f"flexspline addendum + rigid clearance = {gen:.4f} m must stay below the hob dedendum "
+                f"{self.hob.dedendum:.4f} m (the hob must cut the flank the rigid spline is generated from)",
+            )
+        # Major axis: the rigid tip must clear the flexspline root.
+        major_root = self.flexspline_root_radius + self.w0
+        if not self.rigid_tip_radius > major_root:
+            raise DesignError(
+                ("rigid.addendum", "hob.addendum", "drive.deformation_coefficient"),
+                f"the rigid-spline tip circle ({self.rigid_tip_radius:.4f} mm) reaches the flexspline root "
+                f"({major_root:.4f} mm) at the major axis",
+            )
+        # Minor axis: the flexspline sits 2*w0 inside; tips must pass each other.
+        minor_tip = self.flexspline_tip_radius - self.w0
+        if not minor_tip < self.rigid_tip_radius:
+            raise DesignError(
+                ("flexspline.addendum", "rigid.addendum", "drive.deformation_coefficient"),
+                f"teeth collide at the minor axis: flexspline tip {minor_tip:.4f} mm reaches the rigid tip circle "
+                f"{self.rigid_tip_radius:.4f} mm; flexspline + rigid addendum must stay below 2*w0/m = "
+                f"{2 * self.w0 / m:.4f}",
+            )
+        if not self.center_distance < self.rigid_pitch_radius / 4:
+            raise DesignError("rigid.center_distance", "must be much smaller than the rigid pitch radius")
+        if self.cutter_teeth >= self.z_c - 4:
+            raise DesignError("cutter.teeth", f"the cutter needs clearly fewer teeth than the rigid spline ({self.z_c})")
+
+    # --- summary -------------------------------------------------------
+    def summary(self) -> dict[str, Any]:
+        """The resolved drive quantities for the report (mm)."""
+        return {
+            "module_mm": self.module,
+            "flexspline_teeth": self.z_f,
+            "rigid_teeth": self.z_c,
+            "waves": self.drive.waves,
+            "deformation_coefficient": self.drive.deformation_coefficient,
+            "w0_mm": self.w0,
+            "center_distance_mm": self.center_distance,
+            "ratio": self.ratio_rigid_fixed,
+            "ratio_rigid_fixed": self.ratio_rigid_fixed,
+            "ratio_flexspline_fixed": self.ratio_flexspline_fixed,
+        }
+
+
+def check_section(name: str, section: Any) -> None:
+    """Type, finiteness and range checks of one input section, from its field metadata."""
+    for f in fields(section):
+        key = f"{name}.{f.name}"
+        value = getattr(section, f.name)
+        meta = f.metadata
+        if value is None:
+            continue
+        if isinstance(value, list):
+            continue  # checked where used
+        if isinstance(value, bool) and f.type not in ("bool",):
+            raise DesignError(key, f"must be a number, got {value!r}")
+        if "int" in str(f.type):
+            if not isinstance(value, int) or isinstance(value, bool):
+                raise DesignError(key, f"must be a whole number, got {value!r}")
+        elif isinstance(value, (int, float)):
+            if not math.isfinite(value):
+                raise DesignError(key, f"must be finite, got {value!r}")
+        elif isinstance(value, str):
+            choices = meta.get("choices")
+            if choices and value not in choices:
+                raise DesignError(key, f"must be one of {', '.join(map(repr, choices))}, got {value!r}")
+            continue
+        lo, hi = meta.get("minimum"), meta.get("maximum")
+        if lo is not None and (value < lo or (meta.get("exclusive_minimum") and value == lo)):
+            op = ">" if meta.get("exclusive_minimum") else ">="
+            raise DesignError(key, f"must be {op} {lo} {meta['unit']}, got {value!r}")
+        if hi is not None and value > hi:
+            raise DesignError(key, f"must be <= {hi} {meta['unit']}, got {value!r}")

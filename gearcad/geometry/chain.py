@@ -1,0 +1,254 @@
+"""The profile chain: hob -> flexspline -> rigid spline (theoretical) -> CTC fit -> pinion cutter.
+
+Each stage is one call into :mod:`gearcad.geometry.generation` (conjugation)
+or :mod:`gearcad.geometry.fitting`; this module wires them in the source's
+design order and collects what the report needs.
+
+Every gear profile is built as its *left half* (x <= 0 in the gear frame,
+from the middle of the neighbouring feature to the y axis) and mirrored into
+a whole, symmetric tooth (flexspline, cutter) or tooth space (rigid spline).
+
+Units: mm and rad.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gearcad.design import DriveDesign
+from gearcad.errors import DesignError, GeometryError
+from gearcad.geometry.curves import (
+    ArcSegment,
+    LineSegment,
+    Profile,
+    Segment,
+    find_parameter,
+    translated,
+)
+from gearcad.geometry.fitting import CTCCurve, CTCFit, fit_ctc, kasa_circle
+from gearcad.geometry.generation import (
+    Undercut,
+    concentric_land,
+    find_undercut,
+    generate_chain,
+    internal_conjugation_map,
+    rack_generation_map,
+    trim_inside,
+    trim_outside,
+)
+
+__all__ = ["ProfileSet", "compute_profiles", "fit_frame_offset"]
+
+_CTC_LABELS = ("tip_arc", "line", "root_arc")
+
+
+@dataclass
+class ProfileSet:
+    """All profiles of a design plus the diagnostics of each stage."""
+
+    design: DriveDesign
+    hob: Profile
+    flexspline: Profile
+    flexspline_generating_half: list[Segment]
+    rigid_theoretical: Profile
+    rigid_fit: CTCFit
+    rigid_fit_points: np.ndarray  # the theoretical points that were fitted (fit frame)
+    rigid_fitted: Profile
+    cutter: Profile
+    rigid_regenerated_half: list[Segment]
+    roundtrip_max: float
+    undercuts: dict[str, list[Undercut]] = field(default_factory=dict)
+    theoretical: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def fit_offset(self) -> np.ndarray:
+        return fit_frame_offset(self.design)
+
+
+def fit_frame_offset(design: DriveDesign) -> np.ndarray:
+    """Rigid-frame position of the CTC fit frame's origin.
+
+    The fit frame is the hob-like frame of the rigid spline: origin half a
+    pitch to the left of the rigid pitch point on +y, y radially outwards, so
+    the rigid tooth lies near x = 0 and its space at x = pi m / 2.
+    """
+    return np.array([-np.pi * design.module / 2.0, design.rigid_pitch_radius])
+
+
+def _exact_land(seg: Segment, convex: bool) -> Segment:
+    """Replace a generated concentric circle by an exact arc about the origin."""
+    p, _ = seg.evaluate(np.linspace(0.0, 1.0, 5))
+    r = np.hypot(p[:, 0], p[:, 1])
+    if np.ptp(r) > 1e-9 * r.max():
+        return seg
+    return ArcSegment(np.zeros(2), float(r.mean()), float(np.arctan2(p[0, 1], p[0, 0])),
+                      float(np.arctan2(p[-1, 1], p[-1, 0])), convex, seg.label)
+
+
+def _exact_lands(chain: list[Segment], convex: bool) -> list[Segment]:
+    return [_exact_land(s, convex) if s.label == "land" else s for s in chain]
+
+
+def _pressure_angle_at(chain: list[Segment], radius: float) -> float:
+    """Pressure angle (rad) where the chain crosses ``radius``: normal vs pitch-circle tangent."""
+    for seg in chain:
+        u = find_parameter(seg, lambda p, n: np.hypot(p[:, 0], p[:, 1]) - radius)
+        if u is not None:
+            p, n = seg.evaluate(np.array([u]))
+            e_r = p[0] / np.linalg.norm(p[0])
+            return float(np.arcsin(min(1.0, abs(float(n[0] @ e_r)))))
+    return float("nan")
+
+
+def _sample_labels(chain: list[Segment], labels: tuple[str, ...], points: int) -> tuple[np.ndarray, np.ndarray]:
+    sampled = Profile("tmp", chain).sample(points)
+    keep = np.isin(sampled.labels, labels)
+    return sampled.points[keep], sampled.labels[keep]
+
+
+def compute_profiles(design: DriveDesign) -> ProfileSet:
+    """Run the whole 2D chain for a design."""
+    m = design.module
+    npts = design.sampling.points_per_flank
+    rack = design.rack
+    undercuts: dict[str, list[Undercut]] = {}
+
+    # --- 1. flexspline hobbed by the rack ---------------------------------
+    fmap = rack_generation_map(design.flexspline_pitch_radius, design.shift, np.pi / design.z_f)
+    flex_chain = _exact_lands(generate_chain(rack.right_flank_s1(), fmap), convex=True)
+
+    def flex_half(tip_radius: float, key: str) -> tuple[list[Segment], list[Undercut]]:
+        res = trim_outside(flex_chain, tip_radius)
+        if res is None:
+            raise DesignError(key, f"the hob does not generate the flexspline up to r = {tip_radius:.4f} mm")
+        kept, x = res
+        if x[0] >= 0.0:
+            raise DesignError(
+                ("flexspline.addendum", "hob.pressure_angle", "hob.tooth_thickness"),
+                f"pointed flexspline tooth: the flanks meet below the tip circle r = {tip_radius:.4f} mm",
+            )
+        cut = find_undercut(kept)
+        return cut.segments + [concentric_land(tip_radius, x, np.pi / 2, convex=True)], cut.undercuts
+
+    flex_half_part, undercuts["flexspline"] = flex_half(design.flexspline_tip_radius, "flexspline.addendum")
+    flex_gen_half, _ = flex_half(design.flexspline_generating_tip_radius, "rigid.clearance")
+    flexspline = Profile("flexspline", flex_half_part).mirrored_full()
+
+    # --- 2. rigid spline conjugate to the flexspline (internal-gear model) --
+    r_f_roll, r_c_roll = design.rolling_radii
+    rmap = internal_conjugation_map(design.center_distance, r_f_roll, 0.0, r_c_roll)
+    rigid_chain = _exact_lands(generate_chain(flex_gen_half, rmap, corner_label=lambda a, b: "fillet"), convex=False)
+    r_tip_c = design.rigid_tip_radius
+    res = trim_inside(rigid_chain, r_tip_c)
+    if res is None:
+        raise DesignError("rigid.addendum", "the conjugate rigid profile never reaches the rigid tip circle")
+    kept, x = res
+    cut = find_undercut(kept)
+    kept, undercuts["rigid_theoretical"] = cut.segments, cut.undercuts
+    mid_tooth = np.pi / 2 + np.pi / design.z_c
+    if np.arctan2(x[1], x[0]) >= mid_tooth:
+        raise DesignError(("rigid.addendum", "hob.pressure_angle"), "pointed rigid-spline tooth at its tip circle")
+    start = r_tip_c * np.array([np.cos(mid_tooth), np.sin(mid_tooth)])
+    rigid_half = [concentric_land(r_tip_c, start, float(np.arctan2(x[1], x[0])), convex=False)] + kept
+    rigid_theoretical = Profile("rigid_theoretical", rigid_half).mirrored_full()
+
+    # --- 3. least-squares CTC fit ------------------------------------------
+    offset = fit_frame_offset(design)
+    pts, labels = _sample_labels(rigid_half, _CTC_LABELS, npts)
+    pts_fit = pts - offset
+    hob_q = rack.source_parameters
+    initial = np.array([hob_q["rho_f"], hob_q["l_f"], hob_q["e_f"], hob_q["rho_a"], hob_q["l_a"], hob_q["e_a"]])
+    a = rack.pressure_angle
+    fit = fit_ctc(pts_fit, m, initial, np.array([np.cos(a), -np.sin(a)]))
+    curve = fit.curve
+
+    theoretical = {"pressure_angle": _pressure_angle_at(rigid_half, design.rigid_pitch_radius)}
+    for lab, key in (("tip_arc", "tip_radius"), ("root_arc", "root_radius")):
+        sel = pts[labels == lab]
+        theoretical[key] = kasa_circle(sel)[1] if len(sel) >= 5 else float("nan")
+
+    # --- 4. fitted ring and the pinion cutter --------------------------------
+    tip_arc, line, root_arc = (translated(s, offset) for s in curve.segments(*(min(np.pi / 2, 3.0 * m / r) for r in (curve.tip_radius, curve.root_radius))))
+    r_virtual = r_tip_c - design.cutter.clearance * m
+
+    def cut_tip_arc(radius: float) -> ArcSegment:
+        u = find_parameter(tip_arc, lambda p, n: np.hypot(p[:, 0], p[:, 1]) - radius, which="last")
+        if u is None:
+            raise GeometryError(f"the fitted tip arc does not reach r = {radius:.4f} mm")
+        return tip_arc.sub(u, 1.0)
+
+    u_axis = find_parameter(root_arc, lambda p, n: p[:, 0])
+    if u_axis is None:
+        raise GeometryError("the fitted root arc does not reach the tooth-space axis")
+    root_to_axis = root_arc.sub(0.0, u_axis)
+    tip_virtual = cut_tip_arc(r_virtual)
+    ring_for_cutter = [
+        concentric_land(r_virtual, r_virtual * np.array([np.cos(mid_tooth), np.sin(mid_tooth)]),
+                        float(np.arctan2(tip_virtual.start[1], tip_virtual.start[0])), convex=False),
+        tip_virtual,
+        line,
+        root_to_axis,
+    ]
+    r0, a0, r_c = design.cutter_pitch_radius, design.cutter_center_distance, design.rigid_pitch_radius
+    cmap = internal_conjugation_map(0.0, r_c, a0, r0)
+    cutter_chain = _exact_lands(generate_chain(ring_for_cutter, cmap, corner_label=lambda a, b: "fillet"), convex=True)
+    r_cutter_tip = design.rigid_root_radius - a0
+    res = trim_outside(cutter_chain, r_cutter_tip)
+    if res is None or res[1][0] >= 0.0:
+        raise DesignError(("cutter.teeth", "rigid.clearance"),
+                          f"pointed cutter tooth: its flanks meet below the tip circle r = {r_cutter_tip:.4f} mm")
+    kept, x = res
+    cut = find_undercut(kept)
+    kept, undercuts["cutter"] = cut.segments, cut.undercuts
+    cutter_half = kept + [concentric_land(r_cutter_tip, x, np.pi / 2, convex=True)]
+    cutter = Profile("cutter", cutter_half).mirrored_full()
+
+    # --- 5. round trip: the rigid spline the cutter really shapes -------------
+    kmap = internal_conjugation_map(a0, r0, 0.0, r_c)
+    regen = _exact_lands(generate_chain(cutter_half, kmap, corner_label=lambda a, b: "fillet"), convex=False)
+    res = trim_inside(regen, r_tip_c)
+    if res is None:
+        raise GeometryError("the cutter does not shape the rigid spline up to its tip circle")
+    cut = find_undercut(res[0])
+    regen_half, undercuts["rigid_fitted"] = cut.segments, cut.undercuts
+    regen_pts, _ = _sample_labels(regen_half, _CTC_LABELS, npts)
+    roundtrip = float(np.max(np.abs(curve.distances(regen_pts - offset)))) if len(regen_pts) else float("nan")
+
+    # Fitted profile: exact arcs and line, then the root the cutter tip shapes.
+    last_ctc = max(k for k, s in enumerate(regen_half) if s.label in _CTC_LABELS)
+    root_part = regen_half[last_ctc + 1 :]
+    p_end = regen_half[last_ctc].end
+    ctc_label = regen_half[last_ctc].label
+    tip_part = cut_tip_arc(r_tip_c)
+    exact: list[Segment] = [
+        concentric_land(r_tip_c, start, float(np.arctan2(tip_part.start[1], tip_part.start[0])), convex=False),
+        tip_part,
+    ]
+    if ctc_label == "root_arc":
+        c0 = np.arctan2(*(line.p1 - root_arc.center)[::-1])
+        c1 = np.arctan2(*(p_end - root_arc.center)[::-1])
+        c1 = c0 + ((c1 - c0 + np.pi) % (2 * np.pi) - np.pi)
+        exact += [line, ArcSegment(root_arc.center, root_arc.radius, float(c0), float(c1), False, "root_arc")]
+    elif ctc_label == "line":
+        exact += [LineSegment(line.p0, p_end, line.normal, "line")]
+    else:
+        raise GeometryError("the cutter shapes no flank of the fitted rigid spline")
+    rigid_fitted = Profile("rigid_fitted", exact + root_part).mirrored_full()
+
+    return ProfileSet(
+        design=design,
+        hob=rack.pitch_profile_s1(),
+        flexspline=flexspline,
+        flexspline_generating_half=flex_gen_half,
+        rigid_theoretical=rigid_theoretical,
+        rigid_fit=fit,
+        rigid_fit_points=pts_fit,
+        rigid_fitted=rigid_fitted,
+        cutter=cutter,
+        rigid_regenerated_half=regen_half,
+        roundtrip_max=roundtrip,
+        undercuts=undercuts,
+        theoretical=theoretical,
+    )

@@ -1,0 +1,1 @@
+"""Reports: report.json, profile CSV files, plots and report.html."""
