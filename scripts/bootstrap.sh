@@ -8,6 +8,15 @@ if ! "$PY" -c 'import sys; sys.exit(sys.version_info < (3, 11))' 2>/dev/null; th
     echo "gearcad needs Python >= 3.11 (found: $("$PY" --version 2>&1))" >&2
     exit 1
 fi
+# OpenCASCADE (both cadquery-ocp builds) links libGL and libX11 even without a screen.
+if ! ldconfig -p 2>/dev/null | grep -q 'libGL.so.1' || ! ldconfig -p 2>/dev/null | grep -q 'libX11.so.6'; then
+    if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+        echo "installing libgl1 libx11-6 (needed by OpenCASCADE)" >&2
+        apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libgl1 libx11-6 >/dev/null
+    else
+        echo "warning: libGL.so.1/libX11.so.6 missing; install them (Debian: apt-get install libgl1 libx11-6)" >&2
+    fi
+fi
 if [ ! -x .venv/bin/python ]; then
     echo "creating .venv" >&2
     "$PY" -m venv .venv

@@ -71,6 +71,17 @@ def polar_angle(points: np.ndarray) -> np.ndarray:
     return np.arctan2(-points[..., 0], points[..., 1])
 
 
+# Sampling never lets the normal turn more than this between samples (rad): the
+# chord error of a segment of curvature radius rho is then below rho * 1.25e-5.
+MAX_TURN_PER_SAMPLE = 0.01
+
+
+def segment_turn(seg: "Segment", samples: int = 65) -> float:
+    """Total turning of the normal along a segment (rad)."""
+    _, n = seg.evaluate(np.linspace(0.0, 1.0, samples))
+    return float(np.sum(np.abs(np.arctan2(cross2(n[:-1], n[1:]), np.einsum("ij,ij->i", n[:-1], n[1:])))))
+
+
 def _unit(v: np.ndarray) -> np.ndarray:
     return v / np.linalg.norm(v, axis=-1, keepdims=True)
 
@@ -418,7 +429,9 @@ class Profile:
         for k, (seg, length) in enumerate(zip(self.segments, lengths)):
             if length <= 0.0:
                 continue
-            count = max(min_per_segment, int(np.ceil(points * length / total)) + 1)
+            # by length, but never coarser than MAX_TURN_PER_SAMPLE of normal turn (short, curved fillets)
+            count = max(min_per_segment, int(np.ceil(points * length / total)) + 1,
+                        int(np.ceil(segment_turn(seg) / MAX_TURN_PER_SAMPLE)) + 1)
             u = np.linspace(0.0, 1.0, count)
             p, n = seg.evaluate(u)
             if pts and np.linalg.norm(p[0] - pts[-1][-1]) < 1e-12 * max(1.0, np.abs(p[0]).max()):

@@ -1,0 +1,438 @@
+"""Wave-generator kinematics: neutral-line deformation, tooth poses, output rotation.
+
+Model and assumptions
+---------------------
+* The flexspline rim is a thin ring whose *neutral line* (radius ``r_m``,
+  the flexspline root radius plus half the rim thickness) is inextensible.
+  The wave generator forces it into a closed curve that is stationary in the
+  wave-generator frame; material flows along that curve.
+* A material point of the neutral line is labelled by its *undeformed* angle
+  ``phi``, measured from the wave generator's major axis (counter-clockwise
+  positive, like every angle here; angles of points are taken from +y, see
+  :func:`gearcad.geometry.curves.polar_angle`). Deformed it sits at radius
+  ``rho = r_m + w`` and polar angle ``theta = phi + v / r_m``: ``w`` is the
+  radial and ``v`` the tangential displacement (``v`` measured as arc on the
+  neutral circle).
+* Teeth are rigid and stay perpendicular to the deformed neutral line (plane
+  sections stay normal to the neutral line, Kirchhoff). The tooth axis turns
+  by ``mu`` relative to the radius through its deformed root point; for the
+  linear theory ``mu = -(1/r_m) dw/dphi``. Here ``mu`` is taken from the exact
+  normal of the modelled neutral line, which equals the linear formula to
+  third order in ``w0 / r_m``. Sign: where ``rho`` grows with ``theta`` the
+  outward normal leans back towards smaller ``theta``, so ``mu < 0`` there.
+* Each tooth's pose follows from its neutral-line point and axis: the tooth
+  frame (tooth centred on +y, gear centre at the origin, neutral point at
+  ``(0, r_m)``) is turned by ``theta + mu`` and moved so that ``(0, r_m)``
+  lands on the deformed neutral point.
+
+Deformation models (:class:`Deformation` subclasses):
+
+* :class:`FourierDeformation` -- linear ring theory (Ivanov):
+  ``w = sum w_n cos(n phi)``, inextensibility ``dv/dphi = -w`` gives
+  ``v = -sum (w_n / n) sin(n phi)``. Inextensible to first order; the
+  perimeter error is ``pi * sum(w_n^2 (n^2 - 1)) / (2 r_m)`` (second order).
+* :class:`CosineDeformation` -- the classic ``w = w0 cos 2 phi``.
+* :class:`EllipticalDeformation` -- the neutral line is a true ellipse with
+  semi-major axis ``r_m + w0`` and the semi-minor axis solved so that its
+  perimeter is exactly ``2 pi r_m``; material points are placed by arc length
+  (exactly inextensible). The ellipse is the neutral line itself, not the cam
+  (the cam would be its inward offset by half the rim and the bearing).
+
+Other generators (rollers, discs) are new :class:`Deformation` subclasses
+that provide :meth:`Deformation.state`.
+
+Drive kinematics: with the wave generator turned by ``omega`` relative to the
+rigid spline, flexspline teeth pass the major axis as fast as rigid-spline
+teeth do, ``z_f (omega - beta) = z_c omega``, so the flexspline turns by
+``beta = -omega (z_c - z_f) / z_f`` (rigid spline fixed). With the flexspline
+fixed the rigid spline turns by ``+omega (z_c - z_f) / z_c`` of the wave
+generator's own turn. Meshing depends only on the relative motion, so
+everything here is written in the rigid-spline frame with ``omega`` the wave
+generator's angle relative to the rigid spline.
+
+Units: mm and rad.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+from scipy.special import ellipe, ellipeinc
+
+from gearcad.errors import DesignError
+
+__all__ = [
+    "CosineDeformation",
+    "Deformation",
+    "EllipticalDeformation",
+    "FourierDeformation",
+    "NeutralState",
+    "ToothPoses",
+    "DEFAULT_RIM_THICKNESS_RATIO",
+    "default_rim_thickness",
+    "deformation_for_design",
+    "neutral_radius",
+    "output_rotation",
+    "tooth_phase",
+    "tooth_poses",
+    "wave_angle_for_phase",
+]
+
+# Rim thickness under the teeth as a fraction of the flexspline pitch diameter:
+# the usual rule of thumb for cup flexsplines is 0.01 .. 0.015 d.
+DEFAULT_RIM_THICKNESS_RATIO = 0.01
+
+
+def default_rim_thickness(pitch_radius: float) -> float:
+    """Default rim thickness (mm) under the teeth: 1 % of the pitch diameter."""
+    return DEFAULT_RIM_THICKNESS_RATIO * 2.0 * pitch_radius
+
+
+def neutral_radius(root_radius: float, rim_thickness: float) -> float:
+    """Neutral-line radius ``r_m``: the root circle plus half the rim thickness (mm)."""
+    if not rim_thickness > 0:
+        raise DesignError("flexspline.rim_thickness", f"must be positive, got {rim_thickness!r}")
+    return float(root_radius + rim_thickness / 2.0)
+
+
+@dataclass(frozen=True)
+class NeutralState:
+    """The deformed neutral line at material angles ``phi`` (arrays of one shape).
+
+    Attributes:
+        phi: undeformed angle from the major axis.
+        rho, theta, mu: deformed radius, polar angle from the major axis, axis
+            turn relative to the radius.
+        drho, dtheta, dmu: their derivatives with respect to ``phi``.
+    """
+
+    phi: np.ndarray
+    rho: np.ndarray
+    theta: np.ndarray
+    mu: np.ndarray
+    drho: np.ndarray
+    dtheta: np.ndarray
+    dmu: np.ndarray
+    r_m: float
+
+    @property
+    def w(self) -> np.ndarray:
+        """Radial displacement (mm)."""
+        return self.rho - self.r_m
+
+    @property
+    def v(self) -> np.ndarray:
+        """Tangential displacement as arc on the neutral circle, ``r_m (theta - phi)`` (mm)."""
+        return self.r_m * (self.theta - self.phi)
+
+    @property
+    def points(self) -> np.ndarray:
+        """Deformed neutral-line points (wave-generator frame, major axis on +y)."""
+        return self.rho[..., None] * np.stack([-np.sin(self.theta), np.cos(self.theta)], axis=-1)
+
+
+def _normal_turn(rho, drho, dtheta, d2rho, d2theta):
+    """Angle of the curve normal from the radius, and its derivative along the curve.
+
+    For ``P = rho e_r(theta)`` the tangent is ``rho' e_r + rho theta' e_theta``;
+    the outward normal is the radius turned by ``mu = -atan2(rho', rho theta')``.
+    """
+    a, b = drho, rho * dtheta
+    mu = -np.arctan2(a, b)
+    da, db = d2rho, drho * dtheta + rho * d2theta
+    dmu = -(b * da - a * db) / (a * a + b * b)
+    return mu, dmu
+
+
+class Deformation:
+    """A neutral-line deformation, stationary in the wave-generator frame."""
+
+    r_m: float
+    name: str = "deformation"
+
+    def state(self, phi: np.ndarray) -> NeutralState:
+        """The deformed neutral line at material angles ``phi`` (rad)."""
+        raise NotImplementedError
+
+    def scaled(self, factor: float) -> Deformation:
+        """The same shape with every displacement scaled (cup coning sections)."""
+        raise NotImplementedError
+
+    @property
+    def w0(self) -> float:
+        """Radial displacement at the major axis (mm)."""
+        return float(self.state(np.zeros(1)).w[0])
+
+    def describe(self) -> dict:
+        """Parameters for the report."""
+        return {"model": self.name, "neutral_radius_mm": self.r_m, "w0_mm": self.w0}
+
+
+@dataclass(frozen=True)
+class FourierDeformation(Deformation):
+    """Linear ring theory: ``w = sum_n w_n cos(n phi)``, ``v = -sum_n (w_n / n) sin(n phi)``.
+
+    Args:
+        r_m: neutral-line radius (mm).
+        harmonics: ``{n: w_n}`` (mm); ``n >= 1``. ``n = 1`` is a rigid shift
+            (allowed, it does not strain the ring).
+    """
+
+    r_m: float
+    harmonics: tuple[tuple[int, float], ...]
+    name: str = "fourier"
+
+    def __init__(self, r_m: float, harmonics: dict[int, float] | Sequence[tuple[int, float]], name: str = "fourier"):
+        items = tuple(sorted((int(n), float(c)) for n, c in dict(harmonics).items()))
+        if not items or any(n < 1 for n, _ in items):
+            raise DesignError("kinematics.harmonics", "needs harmonics n >= 1")
+        object.__setattr__(self, "r_m", float(r_m))
+        object.__setattr__(self, "harmonics", items)
+        object.__setattr__(self, "name", name)
+
+    def _w(self, phi: np.ndarray, order: int) -> np.ndarray:
+        out = np.zeros_like(phi)
+        for n, c in self.harmonics:
+            # d^k/dphi^k cos(n phi) = n^k cos(n phi + k pi/2)
+            out += c * n**order * np.cos(n * phi + order * np.pi / 2)
+        return out
+
+    def state(self, phi):
+        phi = np.asarray(phi, dtype=float)
+        r = self.r_m
+        w, dw, d2w = self._w(phi, 0), self._w(phi, 1), self._w(phi, 2)
+        v = np.zeros_like(phi)
+        for n, c in self.harmonics:
+            v -= c / n * np.sin(n * phi)
+        rho, theta = r + w, phi + v / r
+        dtheta, d2theta = 1.0 - w / r, -dw / r  # dv/dphi = -w
+        mu, dmu = _normal_turn(rho, dw, dtheta, d2w, d2theta)
+        return NeutralState(phi, rho, theta, mu, dw, dtheta, dmu, r)
+
+    def scaled(self, factor):
+        return FourierDeformation(self.r_m, {n: factor * c for n, c in self.harmonics}, self.name)
+
+    def perimeter_error(self) -> float:
+        """Second-order perimeter excess of the linear model (mm), ``pi sum w_n^2 (n^2 - 1) / (2 r_m)``."""
+        return float(np.pi * sum(c * c * (n * n - 1) for n, c in self.harmonics) / (2.0 * self.r_m))
+
+    def describe(self):
+        return {**super().describe(), "harmonics_mm": {str(n): c for n, c in self.harmonics},
+                "inextensibility": "linear (first order)"}
+
+
+class CosineDeformation(FourierDeformation):
+    """The classic two-wave model ``w = w0 cos 2 phi``, ``v = -(w0/2) sin 2 phi``."""
+
+    def __init__(self, r_m: float, w0: float):
+        super().__init__(r_m, {2: w0}, name="cosine")
+
+    def scaled(self, factor):
+        return CosineDeformation(self.r_m, factor * self.harmonics[0][1])
+
+
+@dataclass(frozen=True)
+class EllipticalDeformation(Deformation):
+    """The neutral line is an ellipse of perimeter ``2 pi r_m`` with semi-major axis ``r_m + w0``.
+
+    Material points keep their arc length from the major axis (exact
+    inextensibility).
+    """
+
+    r_m: float
+    w0_major: float
+    a: float
+    b: float
+    name: str = "elliptical"
+
+    def __init__(self, r_m: float, w0: float):
+        r_m, w0 = float(r_m), float(w0)
+        if not 0 < w0 < 0.5 * r_m:
+            raise DesignError("drive.deformation_coefficient", f"w0 = {w0!r} mm must lie in (0, r_m / 2)")
+        a = r_m + w0
+        target = 2.0 * np.pi * r_m
+        b = brentq(lambda bb: 4.0 * a * ellipe(1.0 - (bb / a) ** 2) - target, 0.3 * r_m, a, xtol=1e-15, rtol=1e-15)
+        object.__setattr__(self, "r_m", r_m)
+        object.__setattr__(self, "w0_major", w0)
+        object.__setattr__(self, "a", float(a))
+        object.__setattr__(self, "b", float(b))
+        object.__setattr__(self, "name", "elliptical")
+
+    @property
+    def _m(self) -> float:
+        return 1.0 - (self.b / self.a) ** 2
+
+    def perimeter(self) -> float:
+        """Exact perimeter of the neutral ellipse (mm)."""
+        return float(4.0 * self.a * ellipe(self._m))
+
+    def arc_length(self, t: np.ndarray) -> np.ndarray:
+        """Arc length from the major axis to parametric angle ``t`` (any real ``t``)."""
+        # point (b sin t, a cos t) rotated so the major axis is +y; speed a sqrt(1 - m cos^2 t)
+        # s(t) = a [E(t + pi/2 | m) - E(pi/2 | m)]  (E(x|m) is odd and quasi-periodic)
+        return self.a * (ellipeinc(np.asarray(t) + np.pi / 2, self._m) - ellipe(self._m))
+
+    def _t_of_phi(self, phi: np.ndarray) -> np.ndarray:
+        s = self.r_m * phi
+        t = np.array(phi, dtype=float, copy=True)
+        m = self._m
+        for _ in range(30):
+            f = self.arc_length(t) - s
+            t = t - f / (self.a * np.sqrt(1.0 - m * np.cos(t) ** 2))
+            if np.max(np.abs(f), initial=0.0) < 1e-13 * self.r_m:
+                break
+        return t
+
+    def state(self, phi):
+        phi = np.asarray(phi, dtype=float)
+        a, b, m = self.a, self.b, self._m
+        t = self._t_of_phi(phi)
+        st, ct = np.sin(t), np.cos(t)
+        # wave-generator frame with the major axis on +y: P = (-b sin t, a cos t); polar angle from +y
+        # theta = atan2(b sin t, a cos t), rho = sqrt(b^2 sin^2 + a^2 cos^2)
+        rho = np.sqrt(b * b * st * st + a * a * ct * ct)
+        theta = np.unwrap(np.arctan2(b * st, a * ct)) if phi.ndim == 1 else np.arctan2(b * st, a * ct)
+        theta = theta + 2 * np.pi * np.round((t - theta) / (2 * np.pi))
+        speed = a * np.sqrt(1.0 - m * ct * ct)
+        dt = self.r_m / speed  # dt/dphi
+        drho_dt = (b * b - a * a) * st * ct / rho
+        dtheta_dt = a * b / rho**2
+        # normal angle from +y: atan2(a sin t, b cos t) -> mu = that - theta
+        psi = np.arctan2(a * st, b * ct)
+        psi = psi + 2 * np.pi * np.round((theta - psi) / (2 * np.pi))
+        dpsi_dt = a * b / (a * a * st * st + b * b * ct * ct)
+        mu = psi - theta
+        return NeutralState(phi, rho, theta, mu, drho_dt * dt, dtheta_dt * dt, (dpsi_dt - dtheta_dt) * dt, self.r_m)
+
+    def scaled(self, factor):
+        return EllipticalDeformation(self.r_m, factor * self.w0_major)
+
+    def describe(self):
+        return {**super().describe(), "semi_axes_mm": [self.a, self.b], "inextensibility": "exact (arc length)"}
+
+
+# ---------------------------------------------------------------------------
+# Drive kinematics
+
+
+def output_rotation(omega: np.ndarray | float, z_f: int, z_c: int, fixed: str = "rigid") -> np.ndarray | float:
+    """Output turn for a wave-generator turn ``omega`` (rad, counter-clockwise).
+
+    Args:
+        fixed: ``"rigid"`` (output: the flexspline, ``-omega (z_c - z_f) / z_f``) or
+            ``"flexspline"`` (output: the rigid spline, ``+omega (z_c - z_f) / z_c``).
+    """
+    dz = z_c - z_f
+    if fixed == "rigid":
+        return -np.asarray(omega) * dz / z_f
+    if fixed == "flexspline":
+        return np.asarray(omega) * dz / z_c
+    raise ValueError(f"fixed must be 'rigid' or 'flexspline', got {fixed!r}")
+
+
+def tooth_phase(omega: np.ndarray | float, tooth: np.ndarray | int, z_f: int, z_c: int) -> np.ndarray:
+    """Material angle ``phi`` of flexspline tooth ``tooth`` from the major axis.
+
+    ``omega`` is the wave generator's angle relative to the rigid spline; at
+    ``omega = 0`` the major axis, flexspline tooth 0 and rigid tooth space 0
+    are all on +y. ``phi = 2 pi j / z_f - omega z_c / z_f``.
+    """
+    return 2.0 * np.pi * np.asarray(tooth) / z_f - np.asarray(omega) * z_c / z_f
+
+
+def wave_angle_for_phase(phi: np.ndarray | float, z_f: int, z_c: int) -> np.ndarray:
+    """Wave-generator angle (relative to the rigid spline) at which tooth 0 has phase ``phi``."""
+    return -np.asarray(phi) * z_f / z_c
+
+
+@dataclass(frozen=True)
+class ToothPoses:
+    """Rigid-spline-frame poses ``X = R(angle) p + offset`` of teeth (tooth frame: tooth on +y).
+
+    Also the derivatives with respect to the tooth phase ``phi`` (for
+    envelopes) and the kinematic quantities per tooth.
+    """
+
+    phi: np.ndarray
+    omega: np.ndarray
+    angle: np.ndarray
+    offset: np.ndarray  # (..., 2)
+    dangle: np.ndarray
+    doffset: np.ndarray  # (..., 2)
+    state: NeutralState
+
+    def apply(self, points: np.ndarray) -> np.ndarray:
+        """Tooth-frame points (m, 2) -> rigid frame (..., m, 2)."""
+        c, s = np.cos(self.angle)[..., None], np.sin(self.angle)[..., None]
+        x, y = points[:, 0], points[:, 1]
+        ox, oy = self.offset[..., 0:1], self.offset[..., 1:2]
+        return np.stack([c * x - s * y + ox, s * x + c * y + oy], axis=-1)
+
+    def apply_normals(self, normals: np.ndarray) -> np.ndarray:
+        c, s = np.cos(self.angle)[..., None], np.sin(self.angle)[..., None]
+        x, y = normals[:, 0], normals[:, 1]
+        return np.stack([c * x - s * y, s * x + c * y], axis=-1)
+
+    def to_tooth(self, points: np.ndarray) -> np.ndarray:
+        """Rigid-frame points (..., m, 2) -> tooth frame (inverse of :meth:`apply`)."""
+        c, s = np.cos(self.angle)[..., None], np.sin(self.angle)[..., None]
+        x = points[..., 0] - self.offset[..., 0:1]
+        y = points[..., 1] - self.offset[..., 1:2]
+        return np.stack([c * x + s * y, -s * x + c * y], axis=-1)
+
+
+def tooth_poses(deformation: Deformation, phi: np.ndarray, omega: np.ndarray, domega_dphi: float | np.ndarray) -> ToothPoses:
+    """Poses of teeth with material angles ``phi`` when the wave generator is at ``omega``.
+
+    Args:
+        deformation: the neutral-line model.
+        phi: tooth phases (from the major axis).
+        omega: wave-generator angles relative to the rigid spline (broadcast with ``phi``).
+        domega_dphi: ``d omega / d phi`` along the motion being differentiated
+            (``-z_f / z_c`` when following one tooth; 0 for a frozen wave generator).
+    """
+    phi, omega = np.broadcast_arrays(np.asarray(phi, dtype=float), np.asarray(omega, dtype=float))
+    st = deformation.state(phi)
+    r_m = deformation.r_m
+    A = st.theta + st.mu
+    dA = st.dtheta + st.dmu
+    e_r = np.stack([-np.sin(st.theta), np.cos(st.theta)], axis=-1)
+    e_t = np.stack([-np.cos(st.theta), -np.sin(st.theta)], axis=-1)
+    npt = st.rho[..., None] * e_r
+    dnpt = st.drho[..., None] * e_r + (st.rho * st.dtheta)[..., None] * e_t
+    # R(A) (0, r_m) = r_m (-sin A, cos A); its derivative dA * r_m (-cos A, -sin A)
+    ra = r_m * np.stack([-np.sin(A), np.cos(A)], axis=-1)
+    dra = (dA * r_m)[..., None] * np.stack([-np.cos(A), -np.sin(A)], axis=-1)
+    T = npt - ra
+    dT = dnpt - dra
+    # to the rigid frame: rotate by omega
+    c, s = np.cos(omega), np.sin(omega)
+    dom = np.broadcast_to(np.asarray(domega_dphi, dtype=float), omega.shape)
+    Tr = np.stack([c * T[..., 0] - s * T[..., 1], s * T[..., 0] + c * T[..., 1]], axis=-1)
+    dTr_local = dT + dom[..., None] * np.stack([-T[..., 1], T[..., 0]], axis=-1)
+    dTr = np.stack([c * dTr_local[..., 0] - s * dTr_local[..., 1], s * dTr_local[..., 0] + c * dTr_local[..., 1]], axis=-1)
+    return ToothPoses(phi, omega, A + omega, Tr, dA + dom, dTr, st)
+
+
+def deformation_for_design(design, model: str = "cosine", rim_thickness: float | None = None,
+                           harmonics: dict[int, float] | None = None) -> Deformation:
+    """The deformation model of a :class:`~gearcad.design.DriveDesign`.
+
+    Args:
+        model: ``"cosine"``, ``"elliptical"`` or ``"fourier"`` (needs ``harmonics``, mm).
+        rim_thickness: mm; default :func:`default_rim_thickness`.
+    """
+    t = default_rim_thickness(design.flexspline_pitch_radius) if rim_thickness is None else float(rim_thickness)
+    r_m = neutral_radius(design.flexspline_root_radius, t)
+    if model == "cosine":
+        return CosineDeformation(r_m, design.w0)
+    if model == "elliptical":
+        return EllipticalDeformation(r_m, design.w0)
+    if model == "fourier":
+        if not harmonics:
+            raise DesignError("kinematics.harmonics", "the fourier model needs harmonics {n: w_n}")
+        return FourierDeformation(r_m, harmonics)
+    raise DesignError("kinematics.model", f"must be 'cosine', 'elliptical' or 'fourier', got {model!r}")
