@@ -294,7 +294,7 @@ class EllipticalDeformation(Deformation):
         # wave-generator frame with the major axis on +y: P = (-b sin t, a cos t); polar angle from +y
         # theta = atan2(b sin t, a cos t), rho = sqrt(b^2 sin^2 + a^2 cos^2)
         rho = np.sqrt(b * b * st * st + a * a * ct * ct)
-        theta = np.unwrap(np.arctan2(b * st, a * ct)) if phi.ndim == 1 else np.arctan2(b * st, a * ct)
+        theta = np.arctan2(b * st, a * ct)
         theta = theta + 2 * np.pi * np.round((t - theta) / (2 * np.pi))
         speed = a * np.sqrt(1.0 - m * ct * ct)
         dt = self.r_m / speed  # dt/dphi
