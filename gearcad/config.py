@@ -168,3 +168,25 @@ def config_reference() -> str:
                 doc += " (one of " + ", ".join(f"`{c}`" for c in choices) + ")"
             lines.append(f"| `{name}.{f.name}` | {unit} | {_fmt_default(f)} | {doc} |")
     return "\n".join(lines)
+
+
+README_START = "<!-- config-reference:start -->"
+README_END = "<!-- config-reference:end -->"
+
+
+def update_readme(path: Path) -> bool:
+    """Rewrite the configuration reference between the README markers; True if it changed."""
+    text = path.read_text(encoding="utf-8")
+    head, rest = text.split(README_START, 1)
+    _, tail = rest.split(README_END, 1)
+    new = f"{head}{README_START}\n{config_reference()}\n{README_END}{tail}"
+    if new != text:
+        path.write_text(new, encoding="utf-8")
+    return new != text
+
+
+if __name__ == "__main__":  # python -m gearcad.config  -> refresh README.md's reference
+    import sys
+
+    readme = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).resolve().parents[1] / "README.md"
+    print("updated" if update_readme(readme) else "up to date", readme)
