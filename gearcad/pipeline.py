@@ -18,6 +18,7 @@ from gearcad import __version__
 from gearcad.design import DriveDesign
 from gearcad.geometry.chain import ProfileSet, compute_profiles
 from gearcad.output import staged_output, write_json
+from gearcad.report.html import write_html
 from gearcad.report.plots import plot_fit_error, plot_profiles
 from gearcad.report.profiles import profile_report, write_profile_csvs
 
@@ -62,10 +63,12 @@ class Job:
         return ps
 
     def finish(self, folder: Path) -> None:
-        self.report["files"] = sorted(str(p.relative_to(folder)) for p in folder.rglob("*") if p.is_file())
+        files = {str(p.relative_to(folder)) for p in folder.rglob("*") if p.is_file()}
+        self.report["files"] = sorted(files | {"report.json", "report.html"})
         self.report["timings"] = {"note": "wall seconds; the only part of this report that changes between runs",
                                   **self.timings}
         write_json(folder / "report.json", self.report)
+        write_html(self.report, folder)
 
 
 def run_profiles(design: DriveDesign, meta: dict[str, str], out: Path, force: bool = False,

@@ -30,7 +30,7 @@ Deformation models (:class:`Deformation` subclasses):
 * :class:`FourierDeformation` -- linear ring theory (Ivanov):
   ``w = sum w_n cos(n phi)``, inextensibility ``dv/dphi = -w`` gives
   ``v = -sum (w_n / n) sin(n phi)``. Inextensible to first order; the
-  perimeter error is ``pi * sum(w_n^2 (n^2 - 1)) / (2 r_m)`` (second order).
+  perimeter error is ``pi * sum(w_n^2 (n^2 - 2)) / (2 r_m)`` (second order).
 * :class:`CosineDeformation` -- the classic ``w = w0 cos 2 phi``.
 * :class:`EllipticalDeformation` -- the neutral line is a true ellipse with
   semi-major axis ``r_m + w0`` and the semi-minor axis solved so that its
@@ -216,8 +216,11 @@ class FourierDeformation(Deformation):
         return FourierDeformation(self.r_m, {n: factor * c for n, c in self.harmonics}, self.name)
 
     def perimeter_error(self) -> float:
-        """Second-order perimeter excess of the linear model (mm), ``pi sum w_n^2 (n^2 - 1) / (2 r_m)``."""
-        return float(np.pi * sum(c * c * (n * n - 1) for n, c in self.harmonics) / (2.0 * self.r_m))
+        """Second-order perimeter excess of the linear model (mm), ``pi sum w_n^2 (n^2 - 2) / (2 r_m)``.
+
+        From ``|dP/dphi| = r_m - w^2/r_m + w'^2/(2 r_m)`` averaged over a turn.
+        """
+        return float(np.pi * sum(c * c * (n * n - 2) for n, c in self.harmonics) / (2.0 * self.r_m))
 
     def describe(self):
         return {**super().describe(), "harmonics_mm": {str(n): c for n, c in self.harmonics},

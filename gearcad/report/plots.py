@@ -43,7 +43,7 @@ def _draw_labelled(ax, pts, labels, lw=1.4, prefix=""):
 def plot_profiles(ps: ProfileSet, folder: Path, formats: tuple[str, ...] = ("png", "svg")) -> list[Path]:
     """Hob, flexspline, rigid (theoretical and fitted) and cutter, each in its own frame, plus a mesh view."""
     d = ps.design
-    fig, axes = plt.subplots(2, 3, figsize=(15, 9.5))
+    fig, axes = plt.subplots(2, 3, figsize=(15, 7.5), constrained_layout=True)
     items = [
         ("hob (frame S1)", ps.hob, None),
         ("flexspline tooth", ps.flexspline, d.flexspline_pitch_radius),
@@ -55,7 +55,8 @@ def plot_profiles(ps: ProfileSet, folder: Path, formats: tuple[str, ...] = ("png
         s = prof.sample(800)
         _draw_labelled(ax, s.points, s.labels)
         if r_pitch is not None:
-            t = np.linspace(np.pi / 2 - 3 / r_pitch * d.module, np.pi / 2 + 3 / r_pitch * d.module, 100)
+            half = 0.5 * np.pi * d.module / r_pitch
+            t = np.linspace(np.pi / 2 - half, np.pi / 2 + half, 100)
             ax.plot(r_pitch * np.cos(t), r_pitch * np.sin(t), "k:", lw=0.8, label="pitch circle")
         else:
             ax.axhline(0.0, color="k", ls=":", lw=0.8, label="datum line")

@@ -1,0 +1,164 @@
+"""report.html: one self-contained page (plots embedded, no network) a designer can read.
+
+It is rendered from report.json and the PNG plots of the same output folder,
+so it always shows what the run measured.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import math
+from pathlib import Path
+from typing import Any
+
+__all__ = ["write_html"]
+
+_CSS = """
+body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;margin:2em auto;max-width:1100px;color:#222;padding:0 1em}
+h1{font-size:1.6em;margin-bottom:.2em}h2{font-size:1.25em;border-bottom:1px solid #ccc;padding-bottom:.2em;margin-top:1.6em}
+table{border-collapse:collapse;margin:.6em 0;font-size:.92em}th,td{border:1px solid #ccc;padding:.3em .6em;text-align:right}
+th{background:#f3f3f3}td.l,th.l{text-align:left}.pass{color:#0a7d20;font-weight:600}.fail{color:#b00020;font-weight:600}
+img{max-width:100%;border:1px solid #ddd;margin:.4em 0}.muted{color:#666;font-size:.9em}code{background:#f5f5f5;padding:0 .2em}
+"""
+
+
+def _fmt(v: Any, digits: int = 6) -> str:
+    if v is None:
+        return "–"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "n/a"
+        if v != 0 and (abs(v) < 1e-3 or abs(v) >= 1e6):
+            return f"{v:.3e}"
+        return f"{v:.{digits}g}"
+    return html.escape(str(v))
+
+
+def _table(headers: list[str], rows: list[list[Any]], left_cols: int = 1) -> str:
+    h = "".join(f'<th class="{"l" if i < left_cols else ""}">{html.escape(c)}</th>' for i, c in enumerate(headers))
+    body = []
+    for row in rows:
+        cells = []
+        for i, v in enumerate(row):
+            cls = "l" if i < left_cols else ""
+            if isinstance(v, tuple) and v and v[0] == "check":
+                cls += " pass" if v[1] else " fail"
+                v = "pass" if v[1] else "FAIL"
+            cells.append(f'<td class="{cls}">{_fmt(v)}</td>')
+        body.append("<tr>" + "".join(cells) + "</tr>")
+    return f"<table><tr>{h}</tr>{''.join(body)}</table>"
+
+
+def _img(folder: Path, rel: str, alt: str) -> str:
+    p = folder / rel
+    if not p.is_file():
+        return ""
+    data = base64.b64encode(p.read_bytes()).decode("ascii")
+    return f'<img alt="{html.escape(alt)}" src="data:image/png;base64,{data}">'
+
+
+def _kv(d: dict[str, Any], keys: list[tuple[str, str]]) -> str:
+    return _table(["quantity", "value"], [[label, d.get(k)] for k, label in keys if k in d])
+
+
+def _checks(report: dict[str, Any]) -> list[list[Any]]:
+    rows: list[list[Any]] = []
+    fit = report.get("rigid_fit", {})
+    if fit:
+        rows.append(["CTC fit: tangency of line and arcs (mm)", fit.get("tangency_error_mm"),
+                     ("check", fit.get("tangency_error_mm", 1) <= 1e-9)])
+    cut = report.get("cutter", {})
+    if cut:
+        rows.append(["cutter round trip: regenerated vs fitted rigid spline (mm)", cut.get("roundtrip_max_mm"),
+                     ("check", cut.get("roundtrip_max_mm", 1) <= 1e-6)])
+    for part, info in report.get("parts", {}).items():
+        for name, val in info.get("checks", {}).items():
+            ok = val.get("ok") if isinstance(val, dict) else bool(val)
+            shown = val.get("value") if isinstance(val, dict) else val
+            rows.append([f"{part}: {name}", shown, ("check", bool(ok))])
+    for name, val in report.get("checks", {}).items():
+        ok = val.get("ok") if isinstance(val, dict) else bool(val)
+        rows.append([name, val.get("value") if isinstance(val, dict) else val, ("check", bool(ok))])
+    return rows
+
+
+def write_html(report: dict[str, Any], folder: Path) -> Path:
+    """Write ``folder/report.html`` from the report dict and the plots already in ``folder/plots``."""
+    drive = report.get("drive", {})
+    title = f"gearcad report — {report.get('name', '')}"
+    parts = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
+             f"<style>{_CSS}</style></head><body>"]
+    parts.append(f"<h1>{html.escape(title)}</h1><p class='muted'>{html.escape(report.get('description', ''))} "
+                 f"— gearcad {html.escape(str(report.get('gearcad_version', '')))}. Lengths in mm, angles in degrees.</p>")
+
+    parts.append("<h2>Drive</h2>")
+    parts.append(_kv(drive, [("module_mm", "module (mm)"), ("flexspline_teeth", "flexspline teeth"),
+                             ("rigid_teeth", "rigid-spline teeth"), ("ratio_rigid_fixed", "ratio, rigid spline fixed"),
+                             ("ratio_flexspline_fixed", "ratio, flexspline fixed"), ("w0_mm", "radial deformation w0 (mm)"),
+                             ("center_distance_mm", "centre distance C of the internal-gear model (mm)")]))
+
+    if "comparison" in report:
+        parts.append("<h2>Tooth profiles: hob input vs theoretical vs fitted rigid spline</h2>")
+        rows = [[r["parameter"], r["hob"], r["theoretical"], r["fitted"]] for r in report["comparison"]]
+        parts.append(_table(["parameter", "hob (input)", "theoretical rigid spline", "fitted rigid spline (CTC)"], rows))
+        fit = report.get("rigid_fit", {})
+        parts.append(f"<p>Least-squares CTC fit over {fit.get('points')} theoretical points: RMS "
+                     f"{_fmt(fit.get('rms_mm'))} mm, max {_fmt(fit.get('max_mm'))} mm (orthogonal distances, "
+                     "nothing weighted or trimmed).</p>")
+        parts.append(_img(folder, "plots/profiles.png", "profiles"))
+        parts.append(_img(folder, "plots/fit_error.png", "fit error"))
+        hob, flex, rigid, cutter = (report.get(k, {}) for k in ("hob", "flexspline", "rigid", "cutter"))
+        parts.append("<h2>Derived geometry</h2>")
+        parts.append(_table(["quantity", "value"], [
+            ["hob pressure angle (deg)", hob.get("pressure_angle_deg")],
+            ["hob line slope k / intercept b (mm), frame S1", f"{_fmt(hob.get('k'))} / {_fmt(hob.get('b_mm'))}"],
+            ["hob tooth thickness on the datum (mm)", hob.get("tooth_thickness_mm")],
+            ["flexspline pitch / tip / root radius (mm)",
+             f"{_fmt(flex.get('pitch_radius_mm'))} / {_fmt(flex.get('tip_radius_mm'))} / {_fmt(flex.get('root_radius_mm'))}"],
+            ["rigid pitch / tip / root radius (mm)",
+             f"{_fmt(rigid.get('pitch_radius_mm'))} / {_fmt(rigid.get('tip_radius_mm'))} / {_fmt(rigid.get('root_radius_mm'))}"],
+            ["cutter teeth / pitch radius / centre distance (mm)",
+             f"{_fmt(cutter.get('teeth'))} / {_fmt(cutter.get('pitch_radius_mm'))} / {_fmt(cutter.get('center_distance_mm'))}"],
+            ["undercut (flexspline)", "none" if not flex.get("undercut") else str(flex.get("undercut"))],
+        ]))
+
+    meshing = report.get("meshing")
+    if meshing:
+        parts.append("<h2>Meshing: backlash and interference</h2>")
+        parts.append(_kv(meshing, [("model", "model"), ("max_interference_mm2", "worst interference (mm²)"),
+                                   ("min_backlash_mm", "minimum backlash (mm)"), ("teeth_in_contact", "teeth in contact"),
+                                   ("contact_fraction", "fraction of teeth in contact")]))
+        parts.append(_img(folder, "plots/backlash.png", "backlash map"))
+        parts.append(_img(folder, "plots/meshing.png", "meshing frame"))
+    inter = report.get("interference_3d")
+    if inter:
+        parts.append("<h2>3D interference of the assembled, deformed gear set</h2>")
+        rows = [[a, v, w] for a, v, w in zip(inter.get("angles_deg", []), inter.get("volume_mm3", []),
+                                              inter.get("wave_generator_volume_mm3", []))]
+        parts.append(_table(["wave-generator angle (deg)", "flexspline ∩ rigid spline (mm³)",
+                             "wave generator ∩ flexspline (mm³)"], rows))
+
+    if report.get("parts"):
+        parts.append("<h2>Parts</h2>")
+        rows = []
+        for name, p in report["parts"].items():
+            rows.append([name, p.get("volume_mm3"), ("check", bool(p.get("valid"))), p.get("solids"), p.get("step_bytes"),
+                         p.get("stl_triangles"), ("check", bool(p.get("stl_watertight"))), p.get("sketch_deviation_mm")])
+        parts.append(_table(["part", "volume (mm³)", "B-rep valid", "solids", "STEP bytes", "STL triangles",
+                             "STL watertight", "sketch deviation (mm)"], rows))
+
+    checks = _checks(report)
+    if checks:
+        parts.append("<h2>Checks</h2>")
+        parts.append(_table(["check", "value", "result"], checks))
+
+    files = sorted(p for p in folder.rglob("*") if p.is_file() and p.name != "report.html")
+    parts.append("<h2>Files</h2>")
+    parts.append(_table(["file", "bytes"], [[str(p.relative_to(folder)), p.stat().st_size] for p in files]))
+    parts.append("</body></html>")
+    out = folder / "report.html"
+    out.write_text("\n".join(x for x in parts if x), encoding="utf-8")
+    return out

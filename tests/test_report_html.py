@@ -1,0 +1,57 @@
+"""report.html is self-contained and renders in a real browser (headless Chromium)."""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+
+import pytest
+
+from gearcad.config import load_config
+from gearcad.pipeline import run_profiles
+from tests.test_cli import ROOT
+
+
+@pytest.fixture(scope="module")
+def out(tmp_path_factory):
+    design, meta = load_config(ROOT / "templates" / "default.toml")
+    folder = tmp_path_factory.mktemp("html") / "default"
+    run_profiles(design, meta, folder)
+    return folder
+
+
+def test_self_contained(out):
+    text = (out / "report.html").read_text()
+    # no external resources: every image is inline, no scripts or links to fetch
+    assert not re.search(r"""(src|href)=["'](?!data:)""", text)
+    assert text.count("data:image/png;base64,") >= 2
+    for needle in ("hob (input)", "fitted rigid spline", "pressure angle", "Checks", "Files"):
+        assert needle in text
+
+
+def _chromium() -> str | None:
+    return shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+def test_renders_in_headless_chromium(out, tmp_path):
+    exe = _chromium()
+    if exe is None:
+        if os.environ.get("CI"):
+            pytest.fail("chromium missing in CI (.ci/run installs it)")
+        pytest.skip("chromium not installed (apt-get install chromium)")
+    shot = tmp_path / "report.png"
+    subprocess.run([exe, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                    "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                    f"--user-data-dir={tmp_path / 'profile'}", "--window-size=1200,2000", f"--screenshot={shot}",
+                    (out / "report.html").as_uri()], check=True, capture_output=True, timeout=120)
+    import numpy as np
+    from matplotlib.image import imread
+
+    img = imread(shot)
+    assert img.shape[0] == 2000 and img.shape[1] == 1200
+    # a rendered page: mostly white background with real content (text, tables, plots)
+    gray = img[..., :3].mean(axis=2)
+    assert 0.6 < gray.mean() < 0.99
+    assert (gray < 0.5).mean() > 0.01
