@@ -157,6 +157,13 @@ def compute_profiles(design: DriveDesign) -> ProfileSet:
     # --- 3. least-squares CTC fit ------------------------------------------
     offset = fit_frame_offset(design)
     pts, labels = _sample_labels(rigid_half, _CTC_LABELS, npts)
+    for lab, keys, what in (
+        ("tip_arc", ("rigid.addendum", "hob.tip_tangent_height"), "tip circle cuts off the conjugate of the hob's tip arc"),
+        ("root_arc", ("flexspline.addendum", "hob.root_tangent_height"), "flexspline tip does not reach the hob's root arc"),
+    ):
+        if np.count_nonzero(labels == lab) < 10:
+            raise DesignError(keys, f"no CTC rigid spline to fit: the rigid spline's {what} "
+                              "(the arcs must take part in the working depth)")
     pts_fit = pts - offset
     hob_q = rack.source_parameters
     initial = np.array([hob_q["rho_f"], hob_q["l_f"], hob_q["e_f"], hob_q["rho_a"], hob_q["l_a"], hob_q["e_a"]])
@@ -176,12 +183,14 @@ def compute_profiles(design: DriveDesign) -> ProfileSet:
     def cut_tip_arc(radius: float) -> ArcSegment:
         u = find_parameter(tip_arc, lambda p, n: np.hypot(p[:, 0], p[:, 1]) - radius, which="last")
         if u is None:
-            raise GeometryError(f"the fitted tip arc does not reach r = {radius:.4f} mm")
+            raise DesignError(("rigid.addendum", "cutter.clearance"),
+                              f"the fitted tip arc of the rigid spline does not reach r = {radius:.4f} mm")
         return tip_arc.sub(u, 1.0)
 
     u_axis = find_parameter(root_arc, lambda p, n: p[:, 0])
     if u_axis is None:
-        raise GeometryError("the fitted root arc does not reach the tooth-space axis")
+        raise DesignError(("hob.root_radius", "hob.root_tangent_height"),
+                          "the fitted root arc of the rigid spline does not reach the middle of the tooth space")
     root_to_axis = root_arc.sub(0.0, u_axis)
     tip_virtual = cut_tip_arc(r_virtual)
     ring_for_cutter = [
