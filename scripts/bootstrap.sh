@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Create (or reuse) the project's virtual environment in .venv and install gearcad into it.
 # Re-running is cheap: the install is skipped while pyproject.toml is unchanged.
+# GEARCAD_VENV (default .venv) and GEARCAD_EXTRAS (default test) select another environment,
+# e.g. GEARCAD_VENV=.venv-cq GEARCAD_EXTRAS=test,cadquery for the cadquery one.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PYTHON:-python3}
@@ -17,15 +19,17 @@ if ! ldconfig -p 2>/dev/null | grep -q 'libGL.so.1' || ! ldconfig -p 2>/dev/null
         echo "warning: libGL.so.1/libX11.so.6 missing; install them (Debian: apt-get install libgl1 libx11-6)" >&2
     fi
 fi
-if [ ! -x .venv/bin/python ]; then
-    echo "creating .venv" >&2
-    "$PY" -m venv .venv
+VENV=${GEARCAD_VENV:-.venv}
+EXTRAS=${GEARCAD_EXTRAS:-test}
+if [ ! -x "$VENV/bin/python" ]; then
+    echo "creating $VENV" >&2
+    "$PY" -m venv "$VENV"
 fi
-stamp=.venv/.gearcad-installed
-want=$(sha256sum pyproject.toml | cut -d' ' -f1)
+stamp="$VENV/.gearcad-installed"
+want="$(sha256sum pyproject.toml | cut -d' ' -f1) $EXTRAS"
 if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
-    echo "installing gearcad and its dependencies into .venv" >&2
-    .venv/bin/python -m pip install --quiet --upgrade pip
-    .venv/bin/python -m pip install --quiet -e ".[test]"
+    echo "installing gearcad[$EXTRAS] and its dependencies into $VENV" >&2
+    "$VENV/bin/python" -m pip install --quiet --upgrade pip
+    "$VENV/bin/python" -m pip install --quiet -e ".[$EXTRAS]"
     echo "$want" > "$stamp"
 fi
