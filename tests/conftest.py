@@ -11,7 +11,7 @@ from gearcad.design import DriveDesign, DriveInputs, HobInputs, RigidInputs
 from gearcad.geometry.chain import compute_profiles
 
 # Hypothesis: a quick profile by default (CI), a deeper one with HYPOTHESIS_PROFILE=deep.
-settings.register_profile("ci", max_examples=40, deadline=None, derandomize=True)
+settings.register_profile("ci", max_examples=100, deadline=None, derandomize=True)
 settings.register_profile("deep", max_examples=400, deadline=None)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 

@@ -11,9 +11,9 @@ from typing import Any
 import numpy as np
 
 from gearcad.geometry.chain import ProfileSet
-from gearcad.geometry.curves import Profile, find_parameter
+from gearcad.geometry.curves import ProfilePoints
 
-__all__ = ["PROFILE_FILES", "profile_report", "profile_tables", "write_profile_csvs"]
+__all__ = ["PROFILE_FILES", "profile_report", "sampled_profiles", "write_profile_csvs"]
 
 PROFILE_FILES = ("hob", "flexspline", "rigid_theoretical", "rigid_fitted", "cutter")
 
@@ -40,14 +40,10 @@ def _line_pressure_angle(p0: np.ndarray, p1: np.ndarray, radius: float) -> float
     return float(np.arccos(min(1.0, abs(float(d @ (x / np.linalg.norm(x)))))))
 
 
-def profile_samples(ps: ProfileSet) -> dict[str, Profile]:
-    return {name: getattr(ps, name) for name in PROFILE_FILES}
-
-
-def sampled_profiles(ps: ProfileSet):
+def sampled_profiles(ps: ProfileSet) -> dict[str, ProfilePoints]:
     """Sampled points of every output profile (about points_per_flank per half)."""
     n = ps.design.sampling.points_per_flank
-    return {name: prof.sample(2 * n) for name, prof in profile_samples(ps).items()}
+    return {name: getattr(ps, name).sample(2 * n) for name in PROFILE_FILES}
 
 
 def write_profile_csvs(ps: ProfileSet, folder: Path) -> dict[str, Path]:
@@ -162,16 +158,3 @@ def profile_report(ps: ProfileSet) -> dict[str, Any]:
         },
         "comparison": comparison,
     }
-
-
-def profile_tables(ps: ProfileSet) -> list[dict[str, Any]]:
-    return profile_report(ps)["comparison"]
-
-
-def crossing_point(profile: Profile, radius: float) -> np.ndarray | None:
-    """First point where a profile crosses a circle about the origin."""
-    for seg in profile.segments:
-        u = find_parameter(seg, lambda p, n: np.hypot(p[:, 0], p[:, 1]) - radius)
-        if u is not None:
-            return seg.evaluate(np.array([u]))[0][0]
-    return None
