@@ -155,10 +155,11 @@ def test_report_sections_and_coning(drive):
     names = [s["name"] for s in rep["sections"]]
     assert names == ["rear", "middle", "front"]
     scales = [s["deformation_scale"] for s in rep["sections"]]
-    assert scales[0] < 1.0 == scales[1] < scales[2]
+    assert scales[0] < scales[1] < scales[2] == 1.0
     tip = [s["min_tip_clearance_mm"] for s in rep["sections"]]
     assert tip[0] > tip[1] > tip[2]  # the front runs deepest
-    assert tip[1] - tip[2] == pytest.approx((scales[2] - 1) * d.w0, rel=1e-3)
+    assert tip[0] - tip[2] == pytest.approx((1 - scales[0]) * d.w0, rel=1e-3)
+    assert rep["sections"][0]["min_backlash_mm"] > rep["sections"][2]["min_backlash_mm"]
     curve = rep["backlash_curve"]
     assert len(curve["angle_from_major_axis_deg"]) == len(curve["left_mm"]) > 10
     assert 0 <= rep["contact_fraction"] <= 1

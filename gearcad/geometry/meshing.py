@@ -30,12 +30,14 @@ Definitions
 
 Cup coning: a cup flexspline is held round by its diaphragm, so the rim's
 deformation grows linearly with the axial distance ``z`` from the diaphragm:
-``w(z) = w0 * z / L`` where ``L`` is the distance from the diaphragm to the
-*design section* (the wave-generator bearing plane, taken as the middle of the
-toothed face), where the deformation equals the nominal ``w0``. With face
-width ``b`` the analysed sections are rear ``z = L - b/2``, middle ``z = L``
-and front (open end) ``z = L + b/2``; every displacement (``w``, ``v``, ``mu``)
-scales by ``s = z / L``. The rigid spline is the same in every section.
+``w(z) = w0 * z / L`` with ``L`` the cup length, diaphragm to the open end.
+The nominal ``w0`` is reached at the front face (the open end, ``z = L``);
+with face width ``b`` the analysed sections are front ``z = L``, middle
+``z = L - b/2`` and rear ``z = L - b``; every displacement (``w``, ``v``,
+``mu``) scales by ``s = z / L <= 1``. The rigid spline is the same in every
+section. (Putting ``w0`` at the middle of the face instead drives the front
+section ``b / 2L`` deeper: with the default cup that is +9 % of ``w0`` and
+an overlap of ~0.06 mm on the default design, see the meshing tests.)
 
 A full meshing cycle is one rigid pitch of wave-generator angle: after
 ``omega = 2 pi / z_c`` the picture repeats with every tooth moved on by one.
@@ -71,8 +73,8 @@ class CupSections:
     """Axial sections of a cup flexspline: deformation scale ``s = z / L`` per section.
 
     Args:
-        cup_length: diaphragm to the design section (mm), where ``w = w0``.
-        face_width: toothed face width (mm), centred on the design section.
+        cup_length: diaphragm to the open end (mm); the front face gets ``w = w0``.
+        face_width: toothed face width (mm), ending at the open end.
     """
 
     cup_length: float
@@ -86,7 +88,7 @@ class CupSections:
     def sections(self) -> list[tuple[str, float, float]]:
         """``(name, z_mm, scale)`` for rear, middle and front."""
         L, b = self.cup_length, self.face_width
-        return [(name, z, z / L) for name, z in (("rear", L - b / 2), ("middle", L), ("front", L + b / 2))]
+        return [(name, z, z / L) for name, z in (("rear", L - b), ("middle", L - b / 2), ("front", L))]
 
 
 def _left_flank(profile: Profile, samples: int) -> tuple[np.ndarray, np.ndarray]:
@@ -425,7 +427,7 @@ def meshing_report(model: MeshingModel, cup: CupSections, angles: int = 180, con
         res = analyse_meshing(model.with_deformation(model.deformation.scaled(scale)), omegas, tol, itol)
         sweeps[name] = res
         sections.append({"name": name, "z_mm": z, "deformation_scale": scale, **summarise(res, model.z_f)})
-    middle = next(s for s in sections if s["name"] == "middle")
+    front = next(s for s in sections if s["name"] == "front")
     worst = max(sections, key=lambda s: s["max_interference_mm2"])
     tight = min(sections, key=lambda s: s["min_backlash_mm"])
     report = {
@@ -440,16 +442,17 @@ def meshing_report(model: MeshingModel, cup: CupSections, angles: int = 180, con
         "wave_generator_angles": {"count": angles, "cycle_deg": float(np.degrees(2 * np.pi / model.z_c)),
                                   "note": "relative to the rigid spline; one cycle = one rigid pitch"},
         "cup": {"cup_length_mm": cup.cup_length, "face_width_mm": cup.face_width,
-                "law": "w(z) = w0 * z / cup_length, z from the diaphragm; nominal w0 at the middle of the face"},
+                "law": "w(z) = w0 * z / cup_length, z from the diaphragm; nominal w0 at the front face (open end)"},
         "interference": worst["max_interference_mm2"] > 0,
         "max_interference_mm2": worst["max_interference_mm2"],
         "worst_interference": ({"section": worst["name"], **worst["worst_interference"]}
                                if worst["max_interference_mm2"] > 0 else None),
         "min_backlash_mm": tight["min_backlash_mm"],
         "min_backlash_at": {"section": tight["name"], **(tight["min_backlash_at"] or {})},
-        "teeth_in_contact": middle["teeth_in_contact"],
-        "contact_fraction": middle["contact_fraction"],
+        "teeth_in_contact": front["teeth_in_contact"],
+        "contact_fraction": front["contact_fraction"],
+        "teeth_in_contact_section": "front",
         "sections": sections,
-        "backlash_curve": backlash_curve(sweeps["middle"], 0),
+        "backlash_curve": {"section": "front", **backlash_curve(sweeps["front"], 0)},
     }
     return report, sweeps

@@ -1,0 +1,80 @@
+"""Benchmark of the kinematics and the 2D meshing analysis (issue 4 targets).
+
+* kinematic conjugate of a 100/102-tooth drive: >= 500 envelope points, <= 50 ms,
+  envelope residual <= 1e-6 mm;
+* 2D meshing analysis of 200/202 teeth over 180 wave-generator angles: <= 1 s.
+
+Run:  /tmp/venvtest/bin/python benchmarks/bench_meshing.py
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+
+import numpy as np
+
+from gearcad.design import DriveDesign, DriveInputs
+from gearcad.geometry.chain import compute_profiles
+from gearcad.geometry.curves import Profile
+from gearcad.geometry.envelope import ToothMotion, compare_profiles, kinematic_rigid_profile
+from gearcad.geometry.kinematics import deformation_for_design
+from gearcad.geometry.meshing import CupSections, MeshingModel, analyse_meshing, meshing_report, summarise
+
+
+def _median(fn, repeat: int = 7):
+    runs, out = [], None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        runs.append(time.perf_counter() - t0)
+    return statistics.median(runs), out
+
+
+def bench_envelope(model: str) -> None:
+    d = DriveDesign(drive=DriveInputs(flexspline_teeth=100, rigid_teeth=102))
+    ps = compute_profiles(d)
+    smp = Profile("gen", ps.flexspline_generating_half).sample(600)
+    deformation = deformation_for_design(d, model)
+
+    def envelope():
+        motion = ToothMotion(deformation, d.z_f, d.z_c)  # includes building the spline tables
+        return motion, motion.envelope(smp.points, smp.normals)
+
+    t, (motion, (X, _, phi)) = _median(envelope)
+    ok = np.isfinite(phi)
+    residual = float(np.nanmax(motion.residual(smp.points, smp.normals, phi)))
+    tp, (prof, _) = _median(lambda: kinematic_rigid_profile(ps.flexspline_generating_half,
+                                                           ToothMotion(deformation, d.z_f, d.z_c), d.rigid_tip_radius), 3)
+    work = (d.rigid_tip_radius, d.flexspline_tip_radius + d.w0)
+    cmp_t = compare_profiles(prof, ps.rigid_theoretical, radial_range=work)
+    cmp_f = compare_profiles(prof, ps.rigid_fitted, radial_range=work)
+    print(f"kinematic conjugate 100/102 ({model}): {ok.sum()} envelope points in {t * 1e3:.1f} ms "
+          f"(target >= 500 in <= 50 ms), residual {residual:.2e} mm/rad (target <= 1e-6), "
+          f"without contact {int((~ok).sum())}")
+    print(f"  whole rigid profile (chain, trimming, loops) {tp * 1e3:.1f} ms; vs internal-gear model: "
+          f"max {cmp_t['max_mm'] * 1e3:.3f} um, rms {cmp_t['rms_mm'] * 1e3:.3f} um; vs fitted: "
+          f"max {cmp_f['max_mm'] * 1e3:.3f} um, rms {cmp_f['rms_mm'] * 1e3:.3f} um (working depth)")
+
+
+def bench_meshing(model: str) -> None:
+    d = DriveDesign(drive=DriveInputs(flexspline_teeth=200, rigid_teeth=202))
+    ps = compute_profiles(d)
+    m = MeshingModel(ps.flexspline, ps.rigid_fitted, deformation_for_design(d, model), d.z_f, d.z_c, d.rigid_pitch_radius)
+    omegas = np.arange(180) * (2 * np.pi / d.z_c) / 180
+    t, res = _median(lambda: analyse_meshing(m, omegas, 0.002 * d.module, 1e-4 * d.module), 5)
+    s = summarise(res, d.z_f)
+    evaluated = int(np.isfinite(res.backlash).sum())
+    print(f"meshing 200/202 x 180 angles ({model}): {t:.3f} s (target <= 1 s), {evaluated} tooth placements in mesh; "
+          f"min backlash {s['min_backlash_mm'] * 1e3:.3f} um, max interference {s['max_interference_mm2']:.2e} mm^2, "
+          f"teeth in contact {s['teeth_in_contact']}..{s['teeth_in_contact_max']}")
+    cup = CupSections.default(2 * d.flexspline_pitch_radius)
+    t3, _ = _median(lambda: meshing_report(m, cup, 180), 3)
+    print(f"  full report, 3 cup sections x 180 angles: {t3:.3f} s")
+
+
+if __name__ == "__main__":
+    for model in ("cosine", "elliptical"):
+        bench_envelope(model)
+    for model in ("cosine", "elliptical"):
+        bench_meshing(model)
