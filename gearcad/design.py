@@ -23,10 +23,12 @@ __all__ = [
     "CutterInputs",
     "DriveDesign",
     "DriveInputs",
+    "ExportInputs",
     "FlexsplineInputs",
     "HobInputs",
     "RigidInputs",
     "SamplingInputs",
+    "WaveGeneratorInputs",
     "param",
 ]
 
@@ -88,6 +90,32 @@ class FlexsplineInputs:
 
     addendum: float = param(0.8, "m", "tip circle above the (shifted) pitch circle: r_tip = r + (x + addendum) m",
                             minimum=0.0, exclusive_minimum=True)
+    type: str = param("cup", "-", "cup (diaphragm and boss inside) or hat (flange outward)", choices=("cup", "hat"))
+    face_width: float | None = param(None, "mm", "axial width b of the toothed rim; default 0.15 d", minimum=0.0,
+                                     exclusive_minimum=True)
+    rim_thickness: float | None = param(None, "mm", "rim under the teeth, root circle to bore; default 0.01 d",
+                                        minimum=0.0, exclusive_minimum=True)
+    wall_thickness: float | None = param(None, "mm", "cup wall thickness t; default 0.8 rim thickness", minimum=0.0,
+                                         exclusive_minimum=True)
+    length: float | None = param(None, "mm", "cup length from the diaphragm's outer face to the open end; default 0.8 d",
+                                 minimum=0.0, exclusive_minimum=True)
+    diaphragm_thickness: float | None = param(None, "mm", "diaphragm thickness; default 1.5 t", minimum=0.0,
+                                              exclusive_minimum=True)
+    diaphragm_fillet: float | None = param(None, "mm", "fillet radius between wall and diaphragm; default 0.03 d",
+                                           minimum=0.0, exclusive_minimum=True)
+    boss_diameter: float | None = param(None, "mm", "cup: boss outer diameter (default 0.4 d); hat: flange outer "
+                                        "diameter (default 1.3 d)", minimum=0.0, exclusive_minimum=True)
+    boss_thickness: float | None = param(None, "mm", "axial thickness of the boss (hat: flange ring); default 0.05 d",
+                                         minimum=0.0, exclusive_minimum=True)
+    bore_diameter: float | None = param(None, "mm", "cup: bore of the boss; default 0.15 d (hat: the rim bore)",
+                                        minimum=0.0, exclusive_minimum=True)
+    bolt_holes: int = param(8, "-", "bolt holes in the boss (hat: flange); 0 for none", minimum=0, maximum=360)
+    bolt_hole_diameter: float | None = param(None, "mm", "bolt hole diameter; default 0.035 d (cup), 0.04 d (hat)",
+                                             minimum=0.0, exclusive_minimum=True)
+    bolt_circle_diameter: float | None = param(None, "mm", "bolt circle; default midway across the boss (hat: flange ring)",
+                                               minimum=0.0, exclusive_minimum=True)
+    print_clearance: float = param(0.0, "mm", "flank clearance for printed prototypes: the tooth outline moves this far "
+                                   "into the material along its normals", minimum=0.0)
 
 
 @dataclass(frozen=True)
@@ -100,6 +128,19 @@ class RigidInputs:
                              "tooth extended this far beyond its tip", minimum=0.0)
     center_distance: float | None = param(None, "mm", "centre distance C of the internal-gear model; default w0",
                                           minimum=0.0, exclusive_minimum=True)
+    profile: str = param("fitted", "-", "tooth profile of the ring solid: the CTC fit (exact arcs) or the theoretical "
+                         "conjugate", choices=("fitted", "theoretical"))
+    outer_diameter: float | None = param(None, "mm", "ring outer diameter; default 1.3 d_c", minimum=0.0,
+                                         exclusive_minimum=True)
+    width: float | None = param(None, "mm", "axial width of the ring; default the flexspline face width",
+                                minimum=0.0, exclusive_minimum=True)
+    bolt_holes: int = param(12, "-", "axial bolt holes through the ring; 0 for none", minimum=0, maximum=360)
+    bolt_hole_diameter: float | None = param(None, "mm", "bolt hole diameter; default 0.03 d_c", minimum=0.0,
+                                             exclusive_minimum=True)
+    bolt_circle_diameter: float | None = param(None, "mm", "bolt circle; default midway between root and outer circle",
+                                               minimum=0.0, exclusive_minimum=True)
+    print_clearance: float = param(0.0, "mm", "flank clearance for printed prototypes (normal offset into the material)",
+                                   minimum=0.0)
 
 
 @dataclass(frozen=True)
@@ -109,6 +150,42 @@ class CutterInputs:
     teeth: int | None = param(None, "-", "cutter teeth; default min(round(75 mm / m), z_c // 2), at least 12",
                               minimum=8, maximum=1000)
     clearance: float = param(0.1, "m", "radial clearance of the cutter root below the rigid-spline tip circle", minimum=0.0)
+    face_width: float | None = param(None, "mm", "cutter face width; default 0.2 d_0 (d_0 the cutter pitch diameter)",
+                                     minimum=0.0, exclusive_minimum=True)
+    bore_diameter: float | None = param(None, "mm", "cutter bore; default 0.4 d_0, at most the root diameter - 0.2 d_0",
+                                        minimum=0.0, exclusive_minimum=True)
+    print_clearance: float = param(0.0, "mm", "flank clearance for printed prototypes (normal offset into the material)",
+                                   minimum=0.0)
+
+
+@dataclass(frozen=True)
+class WaveGeneratorInputs:
+    """``[wave_generator]``: elliptical cam, flexible bearing (two race rings) and hub."""
+
+    deformation: str = param("cosine", "-", "shape of the deformed neutral line: w = w0 cos(2 phi)", choices=("cosine",))
+    bearing_section: float | None = param(None, "mm", "radial section height H of the flexible bearing (outer race "
+                                          "outside to inner race bore); default 0.08 d", minimum=0.0,
+                                          exclusive_minimum=True)
+    race_thickness: float | None = param(None, "mm", "radial thickness of each race ring; default 0.25 H", minimum=0.0,
+                                         exclusive_minimum=True)
+    width: float | None = param(None, "mm", "axial width of bearing and cam; default the flexspline face width",
+                                minimum=0.0, exclusive_minimum=True)
+    hub_bore_diameter: float | None = param(None, "mm", "bore of the cam hub (input shaft); default 0.2 d", minimum=0.0,
+                                            exclusive_minimum=True)
+
+
+@dataclass(frozen=True)
+class ExportInputs:
+    """``[export]``: solid and mesh exports."""
+
+    sketch_tolerance: float = param(1e-4, "m", "B-spline approximation tolerance of generated tooth curves",
+                                    minimum=1e-7, maximum=1e-2)
+    stl_linear_tolerance: float = param(0.01, "mm", "STL/3MF chord deviation from the surface (absolute)",
+                                        minimum=1e-4, maximum=1.0)
+    stl_angular_tolerance: float = param(11.5, "deg", "STL/3MF angle between neighbouring facet normals at most",
+                                         minimum=1.0, maximum=45.0)
+    check_workers: int = param(2, "-", "worker processes for the STEP re-import checks (0: in-process)", minimum=0,
+                               maximum=16)
 
 
 @dataclass(frozen=True)
@@ -136,12 +213,15 @@ class DriveDesign:
     rigid: RigidInputs = field(default_factory=RigidInputs)
     cutter: CutterInputs = field(default_factory=CutterInputs)
     sampling: SamplingInputs = field(default_factory=SamplingInputs)
+    wave_generator: WaveGeneratorInputs = field(default_factory=WaveGeneratorInputs)
+    export: ExportInputs = field(default_factory=ExportInputs)
 
     def __post_init__(self):
         for section in fields(self):
             check_section(section.name, getattr(self, section.name))
         self._check_cross_constraints()
         _ = self.rack  # builds and validates the rack
+        _ = self.dimensions  # resolves and validates the part dimensions
 
     # --- primary -------------------------------------------------------
     @property
@@ -263,6 +343,14 @@ class DriveDesign:
             raise DesignError("hob.tooth_thickness", f"must be less than the pitch pi = {math.pi:.4f} m")
         return CTCRack.from_design(m, math.radians(h.pressure_angle), h.tip_radius * m, h.root_radius * m,
                                    h.addendum * m, h.dedendum * m, thickness, hb, hc)
+
+    # --- parts -------------------------------------------------------------
+    @cached_property
+    def dimensions(self):
+        """Resolved part dimensions (mm), see :mod:`gearcad.dimensions`."""
+        from gearcad.dimensions import resolve_dimensions
+
+        return resolve_dimensions(self)
 
     # --- validation ----------------------------------------------------
     def _check_cross_constraints(self) -> None:

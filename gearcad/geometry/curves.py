@@ -31,7 +31,10 @@ __all__ = [
     "Profile",
     "ProfilePoints",
     "Segment",
+    "OffsetSegment",
     "cross2",
+    "offset_profile",
+    "offset_segment",
     "polar_angle",
     "remove_loops",
     "rotate",
@@ -583,3 +586,91 @@ def translated(seg: Segment, offset: np.ndarray) -> Segment:
     if isinstance(seg, ArcSegment):
         return ArcSegment(seg.center + offset, seg.radius, seg.a0, seg.a1, seg.convex, seg.label)
     raise TypeError(f"cannot translate {type(seg).__name__} exactly")
+
+
+# ---------------------------------------------------------------------------
+# Normal offsets (flank clearance of printed parts)
+
+
+@dataclass(eq=False)
+class OffsetSegment(Segment):
+    """A generated segment moved by ``distance`` along its own exact outward normals."""
+
+    base: Segment
+    distance: float
+
+    def __post_init__(self):
+        self.label = self.base.label
+        self.kind = "curve"
+
+    def evaluate(self, u):
+        p, n = self.base.evaluate(u)
+        return p + self.distance * n, n
+
+
+def offset_segment(seg: Segment, distance: float) -> Segment:
+    """``seg`` moved by ``distance`` along its outward normal (positive: grows the material).
+
+    Lines shift, arcs change their radius exactly (same centre), curves move
+    point by point along their exact normals.
+    """
+    if isinstance(seg, LineSegment):
+        d = distance * seg.normal
+        return LineSegment(seg.p0 + d, seg.p1 + d, seg.normal, seg.label)
+    if isinstance(seg, ArcSegment):
+        radius = seg.radius + distance if seg.convex else seg.radius - distance
+        if radius <= 0:
+            raise ValueError(f"offset {distance} mm removes the arc of radius {seg.radius} mm ({seg.label})")
+        return ArcSegment(seg.center, radius, seg.a0, seg.a1, seg.convex, seg.label)
+    return OffsetSegment(seg, float(distance))
+
+
+def _intersect_ends(a: Segment, b: Segment) -> tuple[float, float] | None:
+    """Parameters (u on ``a``, v on ``b``) where ``a``'s end region crosses ``b``'s start region."""
+    from scipy.optimize import least_squares
+
+    def fun(x):
+        pa, _ = a.evaluate(np.array([x[0]]))
+        pb, _ = b.evaluate(np.array([x[1]]))
+        return (pa - pb)[0]
+
+    scale = max(1.0, float(np.abs(a.end).max()))
+    for x0 in ([1.0, 0.0], [0.9, 0.1], [0.5, 0.5]):
+        res = least_squares(fun, x0, bounds=([0.0, 0.0], [1.0, 1.0]), xtol=1e-15, ftol=1e-15, gtol=1e-15)
+        if np.linalg.norm(res.fun) < 1e-11 * scale:
+            return float(res.x[0]), float(res.x[1])
+    return None
+
+
+def offset_profile(profile: Profile, distance: float, join_tol: float = 1e-9) -> Profile:
+    """Normal offset of a whole profile chain by ``distance`` (positive: grows the material).
+
+    Tangent joins stay joined. Where the chain has a corner, the two offset
+    neighbours either cross (they are trimmed at the crossing) or leave a gap
+    (closed by an exact arc of radius ``|distance|`` about the corner, as a
+    true offset curve does). Zero-length corner segments are dropped.
+
+    Raises:
+        ValueError: the offset is too large for a segment or a corner.
+    """
+    if distance == 0.0:
+        return profile
+    segs = [offset_segment(s, distance) for s in profile.segments if not isinstance(s, CornerSegment)]
+    corners = [s.start for s in profile.segments if not isinstance(s, CornerSegment)][1:]
+    out: list[Segment] = [segs[0]]
+    for k in range(1, len(segs)):
+        a, b = out[-1], segs[k]
+        if np.linalg.norm(a.end - b.start) <= join_tol:
+            out.append(b)
+            continue
+        hit = _intersect_ends(a, b)
+        if hit is not None and 0.0 < hit[0] and hit[1] < 1.0:
+            out[-1] = a.sub(0.0, hit[0])
+            out.append(b.sub(hit[1], 1.0))
+            continue
+        c = corners[k - 1]
+        if abs(np.linalg.norm(a.end - c) - abs(distance)) > 1e-9 or abs(np.linalg.norm(b.start - c) - abs(distance)) > 1e-9:
+            raise ValueError(f"offset {distance} mm: cannot join {a.label} and {b.label} at {c}")
+        out.append(ArcSegment.through(c, abs(distance), a.end, b.start, convex=distance > 0, label="fillet"))
+        out.append(b)
+    return Profile(profile.name, out)

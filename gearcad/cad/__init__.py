@@ -1,0 +1,51 @@
+"""build123d solids of the drive: sketches, parts, assembly and exports.
+
+Entry point: :func:`build_drive` turns a :class:`~gearcad.geometry.chain.ProfileSet`
+into the four parts.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from gearcad.cad.part import PART_NAMES, Part
+from gearcad.geometry.chain import ProfileSet
+
+__all__ = ["DriveParts", "PART_NAMES", "Part", "build_drive"]
+
+
+@dataclass
+class DriveParts:
+    """The four parts of a drive, in :data:`PART_NAMES` order."""
+
+    flexspline: Part
+    rigid_spline: Part
+    pinion_cutter: Part
+    wave_generator: Part
+
+    def __iter__(self):
+        return iter((self.flexspline, self.rigid_spline, self.pinion_cutter, self.wave_generator))
+
+    def __getitem__(self, name: str) -> Part:
+        return getattr(self, name)
+
+
+def build_drive(ps: ProfileSet, deformation=None) -> DriveParts:
+    """All four parts from the profile chain.
+
+    Args:
+        ps: the 2D chain (``compute_profiles(design)``).
+        deformation: optional ``w(phi)`` callable for the wave generator (default ``w0 cos 2 phi``).
+    """
+    from gearcad.cad.cutter import build_cutter
+    from gearcad.cad.flexspline import build_flexspline
+    from gearcad.cad.rigid_spline import build_rigid_spline
+    from gearcad.cad.wave_generator import build_wave_generator
+
+    d = ps.design
+    return DriveParts(
+        flexspline=build_flexspline(d, ps.flexspline),
+        rigid_spline=build_rigid_spline(d, ps),
+        pinion_cutter=build_cutter(d, ps.cutter),
+        wave_generator=build_wave_generator(d, deformation),
+    )

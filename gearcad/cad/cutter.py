@@ -1,0 +1,38 @@
+"""Pinion (shaper) cutter: external teeth from the cutter profile, face width and bore.
+
+In the assembly the cutter sits on the drive axis, clear of the drive, beyond
+the flexspline's open end (gap 0.1 d), since it is a tool and not a part of
+the running drive.
+"""
+
+from __future__ import annotations
+
+from build123d import Face
+
+from gearcad.cad.part import Part
+from gearcad.cad.sketch import circle_curve, closed_wire, sketch_profile, toothed_wire
+from gearcad.cad.solids import extrude
+from gearcad.design import DriveDesign
+from gearcad.errors import DesignError
+from gearcad.geometry.curves import Profile, offset_profile
+
+__all__ = ["build_cutter"]
+
+COLOR = (0.85, 0.72, 0.25)
+
+
+def build_cutter(design: DriveDesign, profile: Profile) -> Part:
+    """The shaper cutter solid from its tooth profile (one tooth centred on +y)."""
+    dims = design.dimensions.cutter
+    try:
+        prof = offset_profile(profile, -dims.print_clearance)
+    except ValueError as exc:
+        raise DesignError("cutter.print_clearance", str(exc)) from None
+    sk = sketch_profile(prof, design.cutter_teeth, design.export.sketch_tolerance * design.module)
+    bore = circle_curve(dims.bore_diameter / 2, label="bore")
+    z0 = design.dimensions.flexspline.length + 0.2 * design.flexspline_pitch_radius
+    cutter = extrude(Face(toothed_wire(sk), [closed_wire([bore])]), z0, dims.face_width)
+    info = {"teeth": design.cutter_teeth, "face_width_mm": dims.face_width, "bore_diameter_mm": dims.bore_diameter,
+            "print_clearance_mm": dims.print_clearance, "z_range_mm": [z0, z0 + dims.face_width]}
+    return Part("pinion_cutter", cutter, 1, COLOR, sk, z0 + dims.face_width / 2, [sk.outline(), [bore]],
+                sk.deviation, info)

@@ -1,0 +1,48 @@
+"""The result of a part builder: the solid(s), what they should be, and their 2D outline."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from build123d import Color, Shape
+
+from gearcad.cad.sketch import Curve2D, ToothSketch
+
+__all__ = ["PART_NAMES", "Part"]
+
+# File stems of the four parts (output layout `step/<name>.step`, ...).
+PART_NAMES = ("flexspline", "rigid_spline", "pinion_cutter", "wave_generator")
+
+
+@dataclass
+class Part:
+    """One part of the drive.
+
+    Attributes:
+        name: file stem, one of :data:`PART_NAMES`.
+        shape: the build123d solid (or compound of solids), at its nominal place on the drive axis (Z).
+        expected_solids: how many solids ``shape`` must contain.
+        color: display colour (RGB 0..1) for STEP and the assembly.
+        sketch: the toothed pitch for toothed parts, else None.
+        section_z: height of the checked section through the toothed rim (mid face width).
+        outline: closed planar loops of the part's main section (for DXF), each a list of chained curves.
+        sketch_deviation: largest distance of the sketch curves from their profile (mm).
+        info: resolved dimensions and derived figures for the report.
+    """
+
+    name: str
+    shape: Shape
+    expected_solids: int
+    color: tuple[float, float, float]
+    sketch: ToothSketch | None
+    section_z: float
+    outline: list[list[Curve2D]]
+    sketch_deviation: float
+    info: dict[str, Any] = field(default_factory=dict)
+
+    def labelled(self) -> Shape:
+        """The shape with its label and colour set (as written to STEP)."""
+        self.shape.label = self.name
+        self.shape.color = Color(*self.color)
+        return self.shape

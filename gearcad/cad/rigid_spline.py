@@ -1,0 +1,47 @@
+"""Rigid (circular) spline: a ring with internal teeth, outer circle and axial bolt holes.
+
+The ring face is the outer circle with the toothed outline and the bolt
+circles as inner boundaries, extruded once (no booleans at all). The ring is
+centred axially on the flexspline's toothed rim.
+"""
+
+from __future__ import annotations
+
+from build123d import Face
+
+from gearcad.cad.part import Part
+from gearcad.cad.sketch import circle_curve, closed_wire, sketch_profile, toothed_wire
+from gearcad.cad.solids import extrude, hole_circles
+from gearcad.design import DriveDesign
+from gearcad.errors import DesignError
+from gearcad.geometry.chain import ProfileSet
+from gearcad.geometry.curves import offset_profile
+
+__all__ = ["build_rigid_spline"]
+
+COLOR = (0.80, 0.50, 0.20)
+
+
+def build_rigid_spline(design: DriveDesign, ps: ProfileSet) -> Part:
+    """The rigid-spline ring (fitted CTC profile by default, ``rigid.profile = "theoretical"`` optionally)."""
+    dims = design.dimensions.rigid
+    flex = design.dimensions.flexspline
+    profile = ps.rigid_fitted if dims.profile == "fitted" else ps.rigid_theoretical
+    try:
+        prof = offset_profile(profile, -dims.print_clearance)
+    except ValueError as exc:
+        raise DesignError("rigid.print_clearance", str(exc)) from None
+    sk = sketch_profile(prof, design.z_c, design.export.sketch_tolerance * design.module)
+    outer = circle_curve(dims.outer_diameter / 2, label="outer")
+    holes = [circle_curve(r, (x, y), label="bolt_hole")
+             for x, y, r in hole_circles(dims.bolt_holes, dims.bolt_circle_diameter, dims.bolt_hole_diameter,
+                                         phase=3.141592653589793 / max(dims.bolt_holes, 1))] if dims.bolt_holes else []
+    face = Face(closed_wire([outer]), [toothed_wire(sk), *(closed_wire([h]) for h in holes)])
+    z_mid = flex.length - flex.face_width / 2
+    ring = extrude(face, z_mid - dims.width / 2, dims.width)
+    info = {"profile": dims.profile, "teeth": design.z_c, "outer_diameter_mm": dims.outer_diameter,
+            "width_mm": dims.width, "bolt_holes": dims.bolt_holes, "bolt_hole_diameter_mm": dims.bolt_hole_diameter,
+            "bolt_circle_diameter_mm": dims.bolt_circle_diameter, "print_clearance_mm": dims.print_clearance,
+            "z_range_mm": [z_mid - dims.width / 2, z_mid + dims.width / 2]}
+    return Part("rigid_spline", ring, 1, COLOR, sk, z_mid, [[outer], sk.outline(), *([h] for h in holes)],
+                sk.deviation, info)
