@@ -128,6 +128,9 @@ class RigidInputs:
                              "tooth extended this far beyond its tip", minimum=0.0)
     center_distance: float | None = param(None, "mm", "centre distance C of the internal-gear model; default w0",
                                           minimum=0.0, exclusive_minimum=True)
+    flank_allowance: float = param(0.002, "m", "backlash allowance: each flank of the fitted rigid spline is turned back "
+                                   "by this much, measured on the pitch circle (the internal-gear conjugate lies up to "
+                                   "~1e-3 m inside the deformed flexspline's envelope)", minimum=0.0, maximum=0.2)
     profile: str = param("fitted", "-", "tooth profile of the ring solid: the CTC fit (exact arcs) or the theoretical "
                          "conjugate", choices=("fitted", "theoretical"))
     outer_diameter: float | None = param(None, "mm", "ring outer diameter; default 1.3 d_c", minimum=0.0,

@@ -25,6 +25,8 @@ from gearcad.geometry.curves import (
     Profile,
     Segment,
     find_parameter,
+    rotate,
+    rotated,
     translated,
 )
 from gearcad.geometry.fitting import CTCCurve, CTCFit, fit_ctc, kasa_circle
@@ -177,7 +179,11 @@ def compute_profiles(design: DriveDesign) -> ProfileSet:
         theoretical[key] = kasa_circle(sel)[1] if len(sel) >= 5 else float("nan")
 
     # --- 4. fitted ring and the pinion cutter --------------------------------
-    tip_arc, line, root_arc = (translated(s, offset) for s in curve.segments(*(min(np.pi / 2, 3.0 * m / r) for r in (curve.tip_radius, curve.root_radius))))
+    # The flank allowance turns the left flank of the space to the left (and, mirrored, the right one to the
+    # right): the space widens by 2 * allowance on the pitch circle while arcs and line stay exact.
+    allowance = design.rigid.flank_allowance * m / design.rigid_pitch_radius
+    tip_arc, line, root_arc = (rotated(translated(s, offset), allowance) for s in curve.segments(
+        *(min(np.pi / 2, 3.0 * m / r) for r in (curve.tip_radius, curve.root_radius))))
     r_virtual = r_tip_c - design.cutter.clearance * m
 
     def cut_tip_arc(radius: float) -> ArcSegment:
@@ -193,6 +199,9 @@ def compute_profiles(design: DriveDesign) -> ProfileSet:
                           "the fitted root arc of the rigid spline does not reach the middle of the tooth space")
     root_to_axis = root_arc.sub(0.0, u_axis)
     tip_virtual = cut_tip_arc(r_virtual)
+    if np.arctan2(tip_virtual.start[1], tip_virtual.start[0]) >= mid_tooth:
+        raise DesignError(("rigid.flank_allowance", "rigid.addendum"),
+                          "pointed rigid-spline tooth: the flank allowance leaves no tooth tip")
     ring_for_cutter = [
         concentric_land(r_virtual, r_virtual * np.array([np.cos(mid_tooth), np.sin(mid_tooth)]),
                         float(np.arctan2(tip_virtual.start[1], tip_virtual.start[0])), convex=False),
@@ -223,7 +232,8 @@ def compute_profiles(design: DriveDesign) -> ProfileSet:
     cut = find_undercut(res[0])
     regen_half, undercuts["rigid_fitted"] = cut.segments, cut.undercuts
     regen_pts, _ = _sample_labels(regen_half, _CTC_LABELS, npts)
-    roundtrip = float(np.max(np.abs(curve.distances(regen_pts - offset)))) if len(regen_pts) else float("nan")
+    regen_fit_frame = rotate(regen_pts, -allowance) - offset
+    roundtrip = float(np.max(np.abs(curve.distances(regen_fit_frame)))) if len(regen_pts) else float("nan")
 
     # Fitted profile: exact arcs and line, then the root the cutter tip shapes.
     last_ctc = max(k for k, s in enumerate(regen_half) if s.label in _CTC_LABELS)

@@ -674,3 +674,12 @@ def offset_profile(profile: Profile, distance: float, join_tol: float = 1e-9) ->
         out.append(ArcSegment.through(c, abs(distance), a.end, b.start, convex=distance > 0, label="fillet"))
         out.append(b)
     return Profile(profile.name, out)
+
+
+def rotated(seg: Segment, angle: float) -> Segment:
+    """A line or arc segment turned counter-clockwise about the origin by ``angle`` (exact)."""
+    if isinstance(seg, LineSegment):
+        return LineSegment(rotate(seg.p0, angle), rotate(seg.p1, angle), rotate(seg.normal, angle), seg.label)
+    if isinstance(seg, ArcSegment):
+        return ArcSegment(rotate(seg.center, angle), seg.radius, seg.a0 + angle, seg.a1 + angle, seg.convex, seg.label)
+    raise TypeError(f"cannot rotate {type(seg).__name__} exactly")
