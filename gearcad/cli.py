@@ -1,4 +1,4 @@
-"""Command line: ``gearcad profiles|new|templates ...``.
+"""Command line: ``gearcad profiles|build|check|new|templates ...``.
 
 Exit codes: 0 success, 2 bad input (the message names the key), 1 internal
 failure (a bug or a failed check: the traceback is printed with
@@ -79,6 +79,43 @@ def profiles(config: Path, out: Path | None, force: bool, quiet: bool) -> None:
         fit = job.report["rigid_fit"]
         click.echo(f"wrote {target}  (fit RMS {fit['rms_mm'] * 1000:.3f} µm, max {fit['max_mm'] * 1000:.3f} µm, "
                    f"cutter round trip {job.report['cutter']['roundtrip_max_mm']:.1e} mm)")
+
+
+@cli.command()
+@click.argument("config", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--out", "out", type=click.Path(file_okay=False, path_type=Path), help="output folder [outputs/<name>]")
+@click.option("--force", is_flag=True, help="replace an output folder that holds other content")
+@click.option("--quiet", "-q", is_flag=True, help="no progress messages")
+def build(config: Path, out: Path | None, force: bool, quiet: bool) -> None:
+    """Profiles, solids, STEP/STL/3MF/DXF exports and their checks."""
+    from gearcad.config import load_config
+    from gearcad.pipeline import run_build
+
+    try:
+        design, meta = load_config(config)
+        target = out or _default_out(meta)
+        job = run_build(design, meta, target, force=force, progress=Reporter(quiet))
+    except Exception as exc:  # noqa: BLE001 - mapped to exit codes
+        _fail(exc)
+    if not quiet:
+        parts = job.report["parts"]
+        vols = ", ".join(f"{k} {v['volume_mm3'] / 1000:.1f} cm3" for k, v in parts.items())
+        click.echo(f"wrote {target}  ({vols}; all checks passed)")
+
+
+@cli.command()
+@click.argument("folder", type=click.Path(file_okay=False, path_type=Path))
+@click.option("--quiet", "-q", is_flag=True, help="no summary line")
+def check(folder: Path, quiet: bool) -> None:
+    """Re-verify a `gearcad build` folder: files, STEP re-import, meshes, tooth counts."""
+    from gearcad.pipeline import verify_folder
+
+    try:
+        verify_folder(folder)
+    except Exception as exc:  # noqa: BLE001
+        _fail(exc)
+    if not quiet:
+        click.echo(f"{folder}: all checks passed")
 
 
 @cli.command()

@@ -22,7 +22,7 @@ from gearcad.report.html import write_html
 from gearcad.report.plots import plot_fit_error, plot_profiles
 from gearcad.report.profiles import profile_report, write_profile_csvs
 
-__all__ = ["Job", "run_profiles"]
+__all__ = ["Job", "run_build", "run_profiles", "verify_folder"]
 
 Progress = Callable[[str], None]
 
@@ -62,6 +62,106 @@ class Job:
         }
         return ps
 
+    def run_build(self, folder: Path) -> None:
+        """Profiles, then the four solids, the assembly, every export and every check.
+
+        Fills ``report["parts"]`` (per part: volume, validity, solids, file sizes,
+        mesh figures, sketch deviation, section check) and ``report["assembly"]``.
+        Build/export time and check time are separate stages in ``timings``.
+        """
+        import math
+
+        from gearcad.cad import build_drive
+        from gearcad.cad.assembly import assembly
+        from gearcad.cad.export import export_part_step, write_3mf, write_dxf, write_step, write_stl
+        from gearcad.checks.brep import check_brep
+        from gearcad.checks.dxf import check_dxf, outline_length
+        from gearcad.checks.mesh import check_mesh, load_mesh, read_3mf, section_check, solid_meshes
+        from gearcad.checks.step import check_step, reimport_all
+        from gearcad.checks import require
+
+        ps = self.run_profiles(folder)
+        ex = self.design.export
+        lin, ang = ex.stl_linear_tolerance, math.radians(ex.stl_angular_tolerance)
+        with self.stage("solids"):
+            parts = build_drive(ps)
+        report: dict[str, dict] = {}
+        with self.stage("export step"):
+            for part in parts:
+                export_part_step(part, folder)
+            write_step(assembly(list(parts)), folder / "step" / "assembly.step")
+        with self.stage("export stl"):
+            for part in parts:
+                report[part.name] = {"stl_triangles": write_stl(part.shape, folder / "stl" / f"{part.name}.stl", lin, ang)}
+        with self.stage("export 3mf+dxf"):
+            meshes = {}
+            dxf_counts = {}
+            for part in parts:
+                meshes[part.name] = load_mesh(folder / "stl" / f"{part.name}.stl")
+                m = meshes[part.name]
+                write_3mf(folder / "3mf" / f"{part.name}.3mf", m.vertices, m.faces, part.name)
+                dxf_counts[part.name] = write_dxf(part, folder / "dxf" / f"{part.name}.dxf")
+        with self.stage("check brep"):
+            for part in parts:
+                r = report[part.name]
+                r.update(check_brep(part))
+                r["step_bytes"] = (folder / "step" / f"{part.name}.step").stat().st_size
+                r["sketch_deviation_mm"] = part.sketch_deviation
+                r["sketch_tolerance_mm"] = ex.sketch_tolerance * self.design.module
+                require(part.sketch_deviation <= 1.01 * ex.sketch_tolerance * self.design.module + 1e-9,
+                        f"{part.name}: sketch deviation {part.sketch_deviation:.2e} mm exceeds the tolerance")
+                if part.sketch is not None:
+                    r["sketch_edges_per_pitch"] = part.sketch.counts()
+                    r["sketch_poles_per_pitch"] = part.sketch.poles
+        with self.stage("check mesh"):
+            for part in parts:
+                r = report[part.name]
+                if part.expected_solids > 1:  # touching solids share STL vertices: check each solid's own mesh
+                    from gearcad.cad.solids import volume as _vol
+
+                    sub = solid_meshes(part.shape)
+                    require(len(sub) == part.expected_solids, f"{part.name}: {len(sub)} meshed solids")
+                    r["solid_meshes"] = [check_mesh(f"{part.name}[{i}]", m, _vol_of(part.shape, i))
+                                         for i, m in enumerate(sub)]
+                    mc = check_mesh(part.name, meshes[part.name], r["volume_mm3"], per_solid=True)
+                else:
+                    mc = check_mesh(part.name, meshes[part.name], r["volume_mm3"])
+                mc_w = mc.pop("watertight")
+                r["stl_watertight"] = mc_w if mc_w is not None else all(m["watertight"] for m in r["solid_meshes"])
+                r["stl"] = mc
+                name, v3, t3 = read_3mf(folder / "3mf" / f"{part.name}.3mf")
+                require(name == part.name and len(t3) == len(meshes[part.name].faces),
+                        f"{part.name}: the 3MF file does not hold the STL's mesh")
+                import trimesh
+
+                r["3mf"] = check_mesh(part.name + " (3mf)", trimesh.Trimesh(v3, t3, process=True), r["volume_mm3"],
+                                      per_solid=part.expected_solids > 1)
+                if part.sketch is not None:
+                    r["section"] = section_check(part, meshes[part.name], part.sketch.tolerance + lin + 1e-6)
+        with self.stage("check dxf"):
+            for part in parts:
+                report[part.name]["dxf"] = check_dxf(folder / "dxf" / f"{part.name}.dxf", dxf_counts[part.name],
+                                                     outline_length(part))
+        with self.stage("check step (re-import)"):
+            files = [folder / "step" / f"{p.name}.step" for p in parts] + [folder / "step" / "assembly.step"]
+            back = reimport_all(files, ex.check_workers)
+            for part in parts:
+                s = back[str(folder / "step" / f"{part.name}.step")]
+                check_step(part.name, s, report[part.name]["volume_mm3"], part.expected_solids, label=part.name)
+                report[part.name]["step_reimport_volume_mm3"] = s["volume_mm3"]
+            s = back[str(folder / "step" / "assembly.step")]
+            total = sum(report[p.name]["volume_mm3"] for p in parts)
+            check_step("assembly", s, total, sum(p.expected_solids for p in parts), label="harmonic_drive",
+                       children=[p.name for p in parts])
+        for part in parts:
+            report[part.name]["dimensions"] = part.info
+        self.report["parts"] = report
+        self.report["assembly"] = {"label": "harmonic_drive", "parts": [p.name for p in parts],
+                                   "step_bytes": (folder / "step" / "assembly.step").stat().st_size,
+                                   "volume_mm3": total}
+        self.report["export"] = {"stl_linear_tolerance_mm": lin, "stl_angular_tolerance_deg": ex.stl_angular_tolerance,
+                                 "sketch_tolerance_mm": ex.sketch_tolerance * self.design.module}
+
     def finish(self, folder: Path) -> None:
         files = {str(p.relative_to(folder)) for p in folder.rglob("*") if p.is_file()}
         self.report["files"] = sorted(files | {"report.json", "report.html"})
@@ -80,6 +180,74 @@ def run_profiles(design: DriveDesign, meta: dict[str, str], out: Path, force: bo
         job.run_profiles(tmp)
         job.finish(tmp)
     return job
+
+
+def run_build(design: DriveDesign, meta: dict[str, str], out: Path, force: bool = False,
+              progress: Progress = lambda m: None) -> Job:
+    """``gearcad build``: profiles, solids, STEP/STL/3MF/DXF and every check; all-or-nothing."""
+    job = Job(design, meta, progress)
+    with staged_output(out, profile_report_inputs(design), force) as tmp:
+        job.run_build(tmp)
+        job.finish(tmp)
+    return job
+
+
+def verify_folder(folder: Path, workers: int = 2) -> dict[str, Any]:
+    """``gearcad check``: re-verify a build folder against its report.json (files, STEP, meshes)."""
+    import json
+
+    from gearcad.cad.part import PART_NAMES
+    from gearcad.checks import require
+    from gearcad.checks.mesh import check_mesh, count_teeth, load_mesh, read_3mf, section_points, toothed_points
+    from gearcad.checks.step import check_step, reimport_all
+
+    folder = Path(folder)
+    rep_path = folder / "report.json"
+    require(rep_path.is_file(), f"{folder}: no report.json")
+    rep = json.loads(rep_path.read_text(encoding="utf-8"))
+    require("parts" in rep, f"{folder}: report.json has no parts (not a `gearcad build` folder)")
+    missing = [f for f in rep.get("files", []) if not (folder / f).is_file()]
+    require(not missing, f"{folder}: missing files {missing[:5]}")
+    out: dict[str, Any] = {}
+    for name in PART_NAMES:
+        r = rep["parts"][name]
+        mesh = load_mesh(folder / "stl" / f"{name}.stl")
+        multi = r["solids"] > 1
+        out[name] = {"stl": check_mesh(name, mesh, r["volume_mm3"], per_solid=multi)}
+        _, v3, t3 = read_3mf(folder / "3mf" / f"{name}.3mf")
+        import trimesh
+
+        out[name]["3mf"] = check_mesh(name + " (3mf)", trimesh.Trimesh(v3, t3, process=True), r["volume_mm3"],
+                                      per_solid=multi)
+        if "section" in r:
+            z = _section_z(rep, name)
+            lo, hi = r["section"]["radius_band_mm"]
+            teeth = count_teeth(toothed_points(section_points(mesh, z), lo, hi))
+            require(teeth == r["section"]["section_teeth"], f"{name}: {teeth} teeth in the mesh, report says "
+                                                             f"{r['section']['section_teeth']}")
+            out[name]["section_teeth"] = teeth
+    files = [folder / "step" / f"{n}.step" for n in PART_NAMES] + [folder / "step" / "assembly.step"]
+    back = reimport_all(files, workers)
+    for name in PART_NAMES:
+        r = rep["parts"][name]
+        check_step(name, back[str(folder / "step" / f"{name}.step")], r["volume_mm3"], r["solids"], label=name)
+    check_step("assembly", back[str(folder / "step" / "assembly.step")], rep["assembly"]["volume_mm3"],
+               sum(rep["parts"][n]["solids"] for n in PART_NAMES), label="harmonic_drive", children=list(PART_NAMES))
+    return out
+
+
+def _vol_of(shape, index: int) -> float:
+    from gearcad.cad.solids import volume
+
+    return volume(shape.solids()[index])
+
+
+def _section_z(rep: dict[str, Any], name: str) -> float:
+    z0, z1 = rep["parts"][name]["dimensions"]["z_range_mm"]
+    if name == "flexspline":
+        fw = rep["parts"][name]["dimensions"]["face_width_mm"]
+        return z1 - fw / 2
+    return 0.5 * (z0 + z1)
 
 
 def profile_report_inputs(design: DriveDesign) -> dict[str, Any]:

@@ -1,0 +1,146 @@
+"""Mesh checks (trimesh): watertight, consistent winding, volume, tooth count and section vs profile.
+
+The tooth count and the section are read from the STL itself: a plane section
+at mid face width, the toothed loop found by its radial spread, teeth counted
+as upward crossings of the mid radius, and every section point mapped into the
+sketched pitch and measured against the profile.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gearcad.cad.part import Part
+from gearcad.cad.sketch import dense_polyline_distance
+from gearcad.checks import require
+from gearcad.geometry.curves import polar_angle, rotate
+
+__all__ = ["check_mesh", "count_teeth", "load_mesh", "read_3mf", "section_check", "section_points", "toothed_points"]
+
+REL_VOLUME = 0.005
+
+
+def load_mesh(path: Path):
+    import trimesh
+
+    return trimesh.load(str(path), force="mesh")
+
+
+def read_3mf(path: Path) -> tuple[str, np.ndarray, np.ndarray]:
+    """Name, vertices and triangles of the single mesh object of a 3MF file (lib3mf)."""
+    import lib3mf
+
+    model = lib3mf.get_wrapper().CreateModel()
+    model.QueryReader("3mf").ReadFromFile(str(path))
+    it = model.GetMeshObjects()
+    require(it.MoveNext(), f"{path}: no mesh object")
+    obj = it.GetCurrentMeshObject()
+    verts = np.array([v.Coordinates[:] for v in obj.GetVertices()], dtype=float)
+    tris = np.array([t.Indices[:] for t in obj.GetTriangleIndices()], dtype=np.int64)
+    return obj.GetName(), verts, tris
+
+
+def check_mesh(name: str, mesh, brep_volume: float, per_solid: bool = False) -> dict[str, Any]:
+    """Watertight, consistent winding, a volume, and the volume within 0.5 % of the B-rep's.
+
+    ``per_solid``: the mesh holds several touching solids whose shared surfaces
+    merge vertices, so only the volume is checked here; the topology is checked
+    on each solid's own mesh (:func:`solid_meshes`).
+    """
+    watertight = bool(mesh.is_watertight)
+    winding = bool(mesh.is_winding_consistent)
+    is_volume = bool(mesh.is_volume)
+    rel = float(mesh.volume / brep_volume - 1.0)
+    if per_solid:
+        watertight = winding = is_volume = None  # type: ignore[assignment]
+    else:
+        require(watertight, f"{name}: the mesh is not watertight")
+        require(winding, f"{name}: the mesh winding is not consistent")
+        require(is_volume, f"{name}: the mesh does not bound a volume")
+    require(abs(rel) <= REL_VOLUME, f"{name}: mesh volume differs from the B-rep by {rel:+.3%}")
+    return {"triangles": int(len(mesh.faces)), "watertight": watertight, "winding_consistent": winding,
+            "is_volume": is_volume, "volume_rel_error": rel}
+
+
+def section_points(mesh, z: float) -> np.ndarray:
+    """End points (n, 2) of the segments where the plane z = const cuts the mesh."""
+    from trimesh.intersections import mesh_plane
+
+    seg = mesh_plane(mesh, plane_normal=[0.0, 0.0, 1.0], plane_origin=[0.0, 0.0, z])
+    require(len(seg) > 0, f"no section at z = {z}")
+    return np.unique(np.round(seg.reshape(-1, 3)[:, :2], 12), axis=0)
+
+
+def toothed_points(points: np.ndarray, r_lo: float, r_hi: float) -> np.ndarray:
+    """The section points in the band of the toothed outline's radii."""
+    r = np.hypot(points[:, 0], points[:, 1])
+    return points[(r >= r_lo) & (r <= r_hi)]
+
+
+def count_teeth(loop: np.ndarray) -> int:
+    """Teeth of a closed toothed loop: upward crossings of its mid radius, in angular order."""
+    order = np.argsort(np.arctan2(loop[:, 1], loop[:, 0]))
+    r = np.hypot(loop[order, 0], loop[order, 1])
+    above = r > 0.5 * (r.min() + r.max())
+    return int(np.count_nonzero(above & ~np.roll(above, 1)))
+
+
+def section_check(part: Part, mesh, tolerance: float) -> dict[str, Any]:
+    """Tooth count and distance of the mesh section from the sketched profile (toothed parts)."""
+    sk = part.sketch
+    r_prof = np.hypot(*sk.profile.sample(400).points.T)
+    margin = 0.25 * (r_prof.max() - r_prof.min())
+    toothed = toothed_points(section_points(mesh, part.section_z), r_prof.min() - margin, r_prof.max() + margin)
+    teeth = count_teeth(toothed)
+    require(teeth == sk.teeth, f"{part.name}: {teeth} teeth in the mesh section, expected {sk.teeth}")
+    pitch = sk.pitch
+    ang = polar_angle(toothed)
+    k = np.round(ang / pitch)
+    local = rotate(toothed, -k * pitch)
+    prof = sk.profile.sample(4000).points
+    ref = np.vstack([rotate(prof, pitch)[:-1], prof, rotate(prof, -pitch)[1:]])
+    dist = dense_polyline_distance(local, ref)
+    worst = float(dist.max())
+    require(worst <= tolerance, f"{part.name}: the mesh section is {worst:.2e} mm from the profile "
+                                f"(allowed {tolerance:.2e} mm)")
+    return {"section_teeth": teeth, "section_max_deviation_mm": worst, "section_points": int(len(toothed)),
+            "section_tolerance_mm": tolerance,
+            "radius_band_mm": [float(r_prof.min() - margin), float(r_prof.max() + margin)]}
+
+
+def solid_meshes(shape) -> list:
+    """One trimesh per solid of ``shape`` from its current B-rep triangulation (touching solids stay apart)."""
+    import trimesh
+    from OCP.BRep import BRep_Tool
+    from OCP.TopAbs import TopAbs_FACE, TopAbs_REVERSED, TopAbs_SOLID
+    from OCP.TopExp import TopExp_Explorer
+    from OCP.TopLoc import TopLoc_Location
+    from OCP.TopoDS import TopoDS
+
+    out = []
+    solids = TopExp_Explorer(shape.wrapped, TopAbs_SOLID)
+    while solids.More():
+        verts, tris, base = [], [], 0
+        faces = TopExp_Explorer(solids.Current(), TopAbs_FACE)
+        while faces.More():
+            face = TopoDS.Face_s(faces.Current())
+            loc = TopLoc_Location()
+            tri = BRep_Tool.Triangulation_s(face, loc)
+            require(tri is not None, "a face has no triangulation")
+            trsf = loc.Transformation()
+            for i in range(1, tri.NbNodes() + 1):
+                p = tri.Node(i).Transformed(trsf)
+                verts.append((p.X(), p.Y(), p.Z()))
+            flip = face.Orientation() == TopAbs_REVERSED
+            for i in range(1, tri.NbTriangles() + 1):
+                a, b, c = tri.Triangle(i).Get()
+                tris.append((base + a - 1, base + c - 1, base + b - 1) if flip else (base + a - 1, base + b - 1, base + c - 1))
+            base += tri.NbNodes()
+            faces.Next()
+        out.append(trimesh.Trimesh(np.array(verts), np.array(tris), process=True))
+        solids.Next()
+    return out

@@ -1,0 +1,112 @@
+"""CAD tier: `gearcad build` / `gearcad check`, every exported file re-read, byte-identical re-export."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+pytestmark = pytest.mark.cad
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIG = """
+[meta]
+name = "small"
+[drive]
+module = 0.5
+flexspline_teeth = 60
+rigid_teeth = 62
+[rigid]
+profile = "{profile}"
+"""
+
+
+def run(*args, seed="0"):
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "PYTHONHASHSEED": seed}
+    return subprocess.run([sys.executable, "-m", "gearcad.cli", *args], capture_output=True, text=True, env=env)
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("b")
+    cfg = tmp / "small.toml"
+    cfg.write_text(CONFIG.format(profile="fitted"))
+    a, b = tmp / "a", tmp / "b"
+    r = run("build", str(cfg), "--out", str(a), "-q")
+    assert r.returncode == 0, r.stderr
+    r = run("build", str(cfg), "--out", str(b), "-q", seed="123")
+    assert r.returncode == 0, r.stderr
+    return a, b
+
+
+def test_layout_and_report(built):
+    a, _ = built
+    rep = json.loads((a / "report.json").read_text())
+    names = ("flexspline", "rigid_spline", "pinion_cutter", "wave_generator")
+    for n in names:
+        for sub, ext in (("step", "step"), ("stl", "stl"), ("3mf", "3mf"), ("dxf", "dxf")):
+            assert (a / sub / f"{n}.{ext}").stat().st_size > 1000
+        p = rep["parts"][n]
+        for key in ("volume_mm3", "valid", "solids", "step_bytes", "stl_triangles", "stl_watertight", "sketch_deviation_mm"):
+            assert key in p
+        assert p["valid"] and p["stl_watertight"]
+        assert p["step_bytes"] <= 5_000_000
+    assert (a / "step" / "assembly.step").is_file()
+    assert rep["parts"]["flexspline"]["section"]["section_teeth"] == 60
+    assert rep["parts"]["rigid_spline"]["section"]["section_teeth"] == 62
+    assert rep["parts"]["rigid_spline"]["sketch_edges_per_pitch"]["arc"] >= 4  # exact arcs in the kernel
+
+
+def test_reexport_is_byte_identical(built):
+    a, b = built
+    for f in sorted(a.rglob("*")):
+        rel = f.relative_to(a)
+        if f.is_file() and rel.parts[0] in ("step", "stl", "3mf", "dxf") and rel.name != "assembly.step":
+            assert f.read_bytes() == (b / rel).read_bytes(), rel
+
+
+def test_every_file_reads_back(built):
+    import ezdxf
+    import trimesh
+    from build123d import import_step
+
+    from gearcad.checks.mesh import read_3mf
+
+    a, _ = built
+    rep = json.loads((a / "report.json").read_text())
+    for n, p in rep["parts"].items():
+        mesh = trimesh.load(a / "stl" / f"{n}.stl", force="mesh")
+        assert mesh.volume == pytest.approx(p["volume_mm3"], rel=5e-3)
+        name, v, t = read_3mf(a / "3mf" / f"{n}.3mf")
+        assert name == n and len(t) == p["stl_triangles"]
+        doc = ezdxf.readfile(a / "dxf" / f"{n}.dxf")
+        assert len(doc.modelspace()) > 0
+    ring = import_step(str(a / "step" / "rigid_spline.step"))
+    assert ring.volume == pytest.approx(rep["parts"]["rigid_spline"]["volume_mm3"], rel=1e-6)
+    dxf = ezdxf.readfile(a / "dxf" / "rigid_spline.dxf")
+    radii = {round(e.dxf.radius, 6) for e in dxf.modelspace().query("ARC")}
+    fit = rep["rigid_fit"]
+    assert round(fit["tip_arc"]["radius_mm"], 6) in radii or any(abs(r - fit["tip_arc"]["radius_mm"]) < 1e-6 for r in radii)
+
+
+def test_check_command(built):
+    a, _ = built
+    r = run("check", str(a))
+    assert r.returncode == 0, r.stderr
+    (a / "stl" / "pinion_cutter.stl").write_bytes(b"solid broken\nendsolid\n")
+    r = run("check", str(a))
+    assert r.returncode == 1
+
+
+def test_theoretical_ring(tmp_path):
+    cfg = tmp_path / "t.toml"
+    cfg.write_text(CONFIG.format(profile="theoretical"))
+    r = run("build", str(cfg), "--out", str(tmp_path / "o"), "-q")
+    assert r.returncode == 0, r.stderr
+    rep = json.loads((tmp_path / "o" / "report.json").read_text())
+    assert rep["parts"]["rigid_spline"]["dimensions"]["profile"] == "theoretical"
+    assert rep["parts"]["rigid_spline"]["sketch_edges_per_pitch"].get("line", 0) == 0

@@ -1,0 +1,123 @@
+"""CAD tier: solids against independent areas, print clearance, hat type, validation."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from gearcad.design import DriveDesign, DriveInputs, FlexsplineInputs, RigidInputs, WaveGeneratorInputs
+from gearcad.errors import DesignError
+from gearcad.geometry.chain import compute_profiles
+from gearcad.geometry.curves import rotate
+
+pytestmark = pytest.mark.cad
+
+
+def shoelace(p: np.ndarray) -> float:
+    x, y = p[:, 0], p[:, 1]
+    return 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+
+
+def gear_area(profile, z: int) -> float:
+    """Area inside the toothed outline from the PROFILE's own dense points (independent of the sketch)."""
+    pts = profile.sample(6000).points[:-1]
+    return shoelace(np.vstack([rotate(pts, -k * 2 * math.pi / z) for k in range(z)]))
+
+
+@pytest.fixture(scope="module")
+def small():
+    d = DriveDesign(drive=DriveInputs(module=0.5, flexspline_teeth=80, rigid_teeth=82))
+    ps = compute_profiles(d)
+    from gearcad.cad import build_drive
+
+    return d, ps, build_drive(ps)
+
+
+def test_volumes_match_independent_areas(small):
+    from gearcad.cad.solids import count_solids, is_valid, volume
+
+    d, ps, parts = small
+    rg, cu = d.dimensions.rigid, d.dimensions.cutter
+    ring_area = math.pi * (rg.outer_diameter / 2) ** 2 - gear_area(ps.rigid_fitted, d.z_c) \
+        - rg.bolt_holes * math.pi * (rg.bolt_hole_diameter / 2) ** 2
+    assert volume(parts.rigid_spline.shape) == pytest.approx(ring_area * rg.width, rel=2e-6)
+    cutter_area = gear_area(ps.cutter, d.cutter_teeth) - math.pi * (cu.bore_diameter / 2) ** 2
+    assert volume(parts.pinion_cutter.shape) == pytest.approx(cutter_area * cu.face_width, rel=2e-6)
+    for p in parts:
+        assert is_valid(p.shape)
+        assert count_solids(p.shape) == p.expected_solids
+        assert p.sketch_deviation <= 1e-4 * d.module
+
+
+def test_flexspline_volume_is_rim_plus_revolved_cup(small):
+    from gearcad.cad.solids import volume
+
+    d, ps, parts = small
+    f = d.dimensions.flexspline
+    rim = (gear_area(ps.flexspline, d.z_f) - math.pi * f.rim_bore_radius ** 2) * f.face_width
+    # cup below the rim: Pappus on the polygon, minus the holes, plus the fillet (area r^2 (1 - pi/4) at radius ~rb)
+    rb, ro, top, td, tb = f.rim_bore_radius, f.wall_outer_radius, f.length - f.face_width, f.diaphragm_thickness, f.boss_thickness
+    rh, rs = f.bore_diameter / 2, f.boss_diameter / 2
+    wall = math.pi * (ro ** 2 - rb ** 2) * top
+    disc = math.pi * (rb ** 2 - rs ** 2) * td
+    boss = math.pi * (rs ** 2 - rh ** 2) * tb
+    holes = f.bolt_holes * math.pi * (f.bolt_hole_diameter / 2) ** 2 * tb
+    r = f.diaphragm_fillet
+    fillet_area = r * r * (1 - math.pi / 4)
+    centroid = rb - r * (10 - 3 * math.pi) / (12 - 3 * math.pi)  # centroid of the spandrel from the wall
+    fillet = 2 * math.pi * centroid * fillet_area
+    assert volume(parts.flexspline.shape) == pytest.approx(rim + wall + disc + boss - holes + fillet, rel=1e-6)
+
+
+def test_wave_generator_deforms_the_bore(small):
+    d, ps, parts = small
+    g = d.dimensions.wave_generator
+    info = parts.wave_generator.info
+    cam = g.bearing_outer_radius - g.bearing_section
+    # major/minor axes of the cam follow w0 cos 2 phi (normal offsets of the deformed neutral line)
+    assert info["cam_major_axis_mm"] == pytest.approx(2 * (cam + d.w0), abs=2e-3)
+    assert info["cam_minor_axis_mm"] == pytest.approx(2 * (cam - d.w0), abs=2e-3)
+    assert parts.wave_generator.expected_solids == 3
+
+
+def test_print_clearance_volume_change():
+    from gearcad.cad.rigid_spline import build_rigid_spline
+    from gearcad.cad.solids import volume
+
+    c = 0.05
+    base = DriveDesign(drive=DriveInputs(module=1.0, flexspline_teeth=60, rigid_teeth=62))
+    loose = DriveDesign(drive=DriveInputs(module=1.0, flexspline_teeth=60, rigid_teeth=62),
+                        rigid=RigidInputs(print_clearance=c))
+    ps = compute_profiles(base)
+    v0 = volume(build_rigid_spline(base, ps).shape)
+    v1 = volume(build_rigid_spline(loose, compute_profiles(loose)).shape)
+    pts = ps.rigid_fitted.sample(4000).points
+    perimeter = float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1))) * base.z_c
+    expected = perimeter * c * base.dimensions.rigid.width
+    assert v0 - v1 == pytest.approx(expected, rel=0.02)
+
+
+def test_hat_type_builds():
+    from gearcad.cad.flexspline import build_flexspline
+    from gearcad.cad.solids import count_solids, is_valid, volume
+
+    d = DriveDesign(drive=DriveInputs(module=0.5, flexspline_teeth=60, rigid_teeth=62), flexspline=FlexsplineInputs(type="hat"))
+    part = build_flexspline(d, compute_profiles(d).flexspline)
+    assert is_valid(part.shape) and count_solids(part.shape) == 1
+    bb = part.shape.bounding_box()
+    assert bb.max.X == pytest.approx(d.dimensions.flexspline.boss_diameter / 2, rel=1e-6)  # flange outward
+    assert volume(part.shape) > 0
+
+
+def test_parts_that_do_not_fit_name_the_key():
+    with pytest.raises(DesignError) as e:
+        DriveDesign(flexspline=FlexsplineInputs(wall_thickness=5.0))
+    assert "flexspline.wall_thickness" in e.value.keys
+    with pytest.raises(DesignError) as e:
+        DriveDesign(wave_generator=WaveGeneratorInputs(hub_bore_diameter=70.0))
+    assert "wave_generator.hub_bore_diameter" in e.value.keys
+    with pytest.raises(DesignError) as e:
+        DriveDesign(rigid=RigidInputs(outer_diameter=80.0))
+    assert "rigid.outer_diameter" in e.value.keys
