@@ -128,9 +128,12 @@ class RigidInputs:
                              "tooth extended this far beyond its tip", minimum=0.0)
     center_distance: float | None = param(None, "mm", "centre distance C of the internal-gear model; default w0",
                                           minimum=0.0, exclusive_minimum=True)
-    flank_allowance: float = param(0.002, "m", "backlash allowance: each flank of the fitted rigid spline is turned back "
-                                   "by this much, measured on the pitch circle (the internal-gear conjugate lies up to "
-                                   "~1e-3 m inside the deformed flexspline's envelope)", minimum=0.0, maximum=0.2)
+    conjugate: str = param("internal_gear", "-", "theoretical rigid spline: conjugate in the internal-gear model "
+                           "(the source's), or the envelope of the flexspline tooth as the wave generator deforms it",
+                           choices=("internal_gear", "kinematic"))
+    flank_allowance: float = param(0.01, "m", "backlash allowance: each flank of the fitted rigid spline is turned back "
+                                   "by this much, measured on the pitch circle: the internal-gear conjugate ignores the tooth tilt and "
+                                   "the cup's coning, and the analysed deformed flexspline needs ~0.01 m (meshing report)", minimum=0.0, maximum=0.2)
     profile: str = param("fitted", "-", "tooth profile of the ring solid: the CTC fit (exact arcs) or the theoretical "
                          "conjugate", choices=("fitted", "theoretical"))
     outer_diameter: float | None = param(None, "mm", "ring outer diameter; default 1.3 d_c", minimum=0.0,
@@ -165,7 +168,8 @@ class CutterInputs:
 class WaveGeneratorInputs:
     """``[wave_generator]``: elliptical cam, flexible bearing (two race rings) and hub."""
 
-    deformation: str = param("cosine", "-", "shape of the deformed neutral line: w = w0 cos(2 phi)", choices=("cosine",))
+    deformation: str = param("cosine", "-", "shape of the deformed neutral line: w = w0 cos(2 phi), or a true ellipse "
+                             "of the same perimeter; also used by the meshing analysis", choices=("cosine", "elliptical"))
     bearing_section: float | None = param(None, "mm", "radial section height H of the flexible bearing (outer race "
                                           "outside to inner race bore); default 0.08 d", minimum=0.0,
                                           exclusive_minimum=True)
@@ -189,6 +193,19 @@ class ExportInputs:
                                          minimum=1.0, maximum=45.0)
     check_workers: int = param(2, "-", "worker processes for the STEP re-import checks (0: in-process)", minimum=0,
                                maximum=16)
+
+
+@dataclass(frozen=True)
+class MeshingInputs:
+    """``[meshing]``: the 2D meshing analysis of the deformed flexspline against the rigid spline."""
+
+    rigid_profile: str = param("fitted", "-", "rigid spline analysed: the CTC fit (as cut) or the theoretical conjugate",
+                               choices=("fitted", "theoretical"))
+    angles: int = param(180, "-", "wave-generator angles over one meshing cycle (one rigid pitch)", minimum=4, maximum=3600)
+    contact_tolerance: float = param(0.01, "m", "a tooth counts as in contact when its backlash is below this",
+                                     minimum=0.0, exclusive_minimum=True)
+    interference_tolerance: float = param(1e-4, "m", "overlaps shallower than this are numerical noise, not "
+                                          "interference", minimum=0.0, exclusive_minimum=True)
 
 
 @dataclass(frozen=True)
@@ -217,6 +234,7 @@ class DriveDesign:
     cutter: CutterInputs = field(default_factory=CutterInputs)
     sampling: SamplingInputs = field(default_factory=SamplingInputs)
     wave_generator: WaveGeneratorInputs = field(default_factory=WaveGeneratorInputs)
+    meshing: MeshingInputs = field(default_factory=MeshingInputs)
     export: ExportInputs = field(default_factory=ExportInputs)
 
     def __post_init__(self):

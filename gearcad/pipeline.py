@@ -81,6 +81,10 @@ class Job:
         from gearcad.checks import require
 
         ps = self.run_profiles(folder)
+        with self.stage("meshing analysis"):
+            from gearcad.report.meshing_section import meshing_analysis
+
+            self.report["meshing"] = meshing_analysis(ps, folder / "plots")
         ex = self.design.export
         lin, ang = ex.stl_linear_tolerance, math.radians(ex.stl_angular_tolerance)
         with self.stage("solids"):

@@ -239,7 +239,7 @@ def test_ctc_flexspline_profile_is_exact_and_smooth():
     flank = smp.points[(smp.labels != "land") & (smp.points[:, 0] < 0)]
     x_at_pitch = np.interp(f.pitch_radius, flank[:, 1], flank[:, 0])  # on the line y = r (tooth frame origin)
     assert -2 * x_at_pitch == pytest.approx(math.pi * f.module / 2, abs=1e-12)
-    assert f.neutral_radius == pytest.approx(f.root_circle + 0.5)
+    assert f.neutral_radius == pytest.approx(f.root_circle - 0.5)
 
 
 def test_ctc_flexspline_conjugates_like_the_hobbed_one():

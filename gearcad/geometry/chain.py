@@ -141,19 +141,29 @@ def compute_profiles(design: DriveDesign) -> ProfileSet:
     # --- 2. rigid spline conjugate to the flexspline (internal-gear model) --
     r_f_roll, r_c_roll = design.rolling_radii
     rmap = internal_conjugation_map(design.center_distance, r_f_roll, 0.0, r_c_roll)
-    rigid_chain = _exact_lands(generate_chain(flex_gen_half, rmap, corner_label=lambda a, b: "fillet"), convex=False)
     r_tip_c = design.rigid_tip_radius
-    res = trim_inside(rigid_chain, r_tip_c)
-    if res is None:
-        raise DesignError("rigid.addendum", "the conjugate rigid profile never reaches the rigid tip circle")
-    kept, x = res
-    cut = find_undercut(kept)
-    kept, undercuts["rigid_theoretical"] = cut.segments, cut.undercuts
     mid_tooth = np.pi / 2 + np.pi / design.z_c
-    if np.arctan2(x[1], x[0]) >= mid_tooth:
-        raise DesignError(("rigid.addendum", "hob.pressure_angle"), "pointed rigid-spline tooth at its tip circle")
     start = r_tip_c * np.array([np.cos(mid_tooth), np.sin(mid_tooth)])
-    rigid_half = [concentric_land(r_tip_c, start, float(np.arctan2(x[1], x[0])), convex=False)] + kept
+    if design.rigid.conjugate == "kinematic":
+        # the envelope of the tooth as the wave generator really moves it (front face, nominal w0)
+        from gearcad.geometry.envelope import ToothMotion, kinematic_rigid_profile
+        from gearcad.geometry.kinematics import deformation_for_design
+
+        motion = ToothMotion(deformation_for_design(design, design.wave_generator.deformation), design.z_f, design.z_c,
+                             waves=design.drive.waves)
+        kinematic, undercuts["rigid_theoretical"] = kinematic_rigid_profile(flex_gen_half, motion, r_tip_c)
+        rigid_half = _exact_lands(kinematic.segments[: len(kinematic.segments) // 2], convex=False)
+    else:
+        rigid_chain = _exact_lands(generate_chain(flex_gen_half, rmap, corner_label=lambda a, b: "fillet"), convex=False)
+        res = trim_inside(rigid_chain, r_tip_c)
+        if res is None:
+            raise DesignError("rigid.addendum", "the conjugate rigid profile never reaches the rigid tip circle")
+        kept, x = res
+        cut = find_undercut(kept)
+        kept, undercuts["rigid_theoretical"] = cut.segments, cut.undercuts
+        if np.arctan2(x[1], x[0]) >= mid_tooth:
+            raise DesignError(("rigid.addendum", "hob.pressure_angle"), "pointed rigid-spline tooth at its tip circle")
+        rigid_half = [concentric_land(r_tip_c, start, float(np.arctan2(x[1], x[0])), convex=False)] + kept
     rigid_theoretical = Profile("rigid_theoretical", rigid_half).mirrored_full()
 
     # --- 3. least-squares CTC fit ------------------------------------------

@@ -92,10 +92,14 @@ def default_rim_thickness(pitch_radius: float) -> float:
 
 
 def neutral_radius(root_radius: float, rim_thickness: float) -> float:
-    """Neutral-line radius ``r_m``: the root circle plus half the rim thickness (mm)."""
+    """Neutral-line radius ``r_m``: the middle of the rim under the teeth, root circle minus half the rim (mm).
+
+    The rim is the ring of material between the tooth root circle and the bore;
+    its middle surface bends without stretching.
+    """
     if not rim_thickness > 0:
         raise DesignError("flexspline.rim_thickness", f"must be positive, got {rim_thickness!r}")
-    return float(root_radius + rim_thickness / 2.0)
+    return float(root_radius - rim_thickness / 2.0)
 
 
 @dataclass(frozen=True)
@@ -426,9 +430,9 @@ def deformation_for_design(design, model: str = "cosine", rim_thickness: float |
 
     Args:
         model: ``"cosine"``, ``"elliptical"`` or ``"fourier"`` (needs ``harmonics``, mm).
-        rim_thickness: mm; default :func:`default_rim_thickness`.
+        rim_thickness: mm; default the flexspline's rim (``design.dimensions``), as built.
     """
-    t = default_rim_thickness(design.flexspline_pitch_radius) if rim_thickness is None else float(rim_thickness)
+    t = design.dimensions.flexspline.rim_thickness if rim_thickness is None else float(rim_thickness)
     r_m = neutral_radius(design.flexspline_root_radius, t)
     if model == "cosine":
         return CosineDeformation(r_m, design.w0)

@@ -1,0 +1,59 @@
+"""The ``meshing`` section of report.json: the deformed flexspline against the rigid spline, in 2D."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gearcad.geometry.chain import ProfileSet
+from gearcad.geometry.envelope import ToothMotion, compare_profiles, kinematic_rigid_profile
+from gearcad.geometry.kinematics import deformation_for_design
+from gearcad.geometry.meshing import CupSections, MeshingModel, meshing_report
+
+__all__ = ["meshing_analysis"]
+
+
+def meshing_analysis(ps: ProfileSet, plots: Path | None = None) -> dict[str, Any]:
+    """Sweep the wave generator over one meshing cycle in the rear, middle and front sections of the cup.
+
+    The deformation model is the wave generator's (``wave_generator.deformation``); the cup's
+    length, face width and rim come from the flexspline as built. Besides the per-section
+    figures, a tooth counts as in contact when it touches in *any* section, since a coned
+    flexspline meets the rigid spline where along the face width it fits tightest.
+    """
+    d = ps.design
+    mi = d.meshing
+    m = d.module
+    dm = deformation_for_design(d, d.wave_generator.deformation)
+    rigid = ps.rigid_fitted if mi.rigid_profile == "fitted" else ps.rigid_theoretical
+    model = MeshingModel(ps.flexspline, rigid, dm, d.z_f, d.z_c, d.rigid_pitch_radius,
+                         rigid_name=f"rigid_{mi.rigid_profile}", waves=d.drive.waves)
+    fd = d.dimensions.flexspline
+    rep, sweeps = meshing_report(model, CupSections(fd.length, fd.face_width), angles=mi.angles,
+                                 contact_tolerance=mi.contact_tolerance * m,
+                                 interference_tolerance=mi.interference_tolerance * m)
+    any_section = np.logical_or.reduce([s.in_contact for s in sweeps.values()])
+    per_angle = any_section.sum(axis=1)
+    rep["teeth_in_contact"] = int(per_angle.min())
+    rep["teeth_in_contact_max"] = int(per_angle.max())
+    rep["contact_fraction"] = float(per_angle.mean() / d.z_f)
+    rep["teeth_in_contact_section"] = "any (a tooth in contact in at least one section), fewest over the cycle"
+    rep["flank_allowance_mm"] = d.rigid.flank_allowance * m
+    # how far the source's internal-gear conjugate is from the true (kinematic) envelope
+    kin, _ = kinematic_rigid_profile(ps.flexspline_generating_half, ToothMotion(dm, d.z_f, d.z_c, waves=d.drive.waves),
+                                     d.rigid_tip_radius)
+    working = (d.rigid_tip_radius, d.flexspline_tip_radius + d.center_distance)
+    rep["rigid_comparison"] = {
+        "what": "kinematic envelope (front face, nominal w0) vs the rigid spline profile, normal distance over the "
+                "working depth; positive = the envelope lies on the space side",
+        "vs_theoretical": compare_profiles(kin, ps.rigid_theoretical, radial_range=working),
+        "vs_fitted": compare_profiles(kin, ps.rigid_fitted, radial_range=working),
+    }
+    if plots is not None:
+        from gearcad.report.meshing_plots import plot_backlash, plot_meshing_frame
+
+        plot_backlash(sweeps, plots)
+        plot_meshing_frame(model, sweeps["front"], plots)
+    return rep
