@@ -74,14 +74,38 @@ def _checks(report: dict[str, Any]) -> list[list[Any]]:
     if cut:
         rows.append(["cutter round trip: regenerated vs fitted rigid spline (mm)", cut.get("roundtrip_max_mm"),
                      ("check", cut.get("roundtrip_max_mm", 1) <= 1e-6)])
-    for part, info in report.get("parts", {}).items():
-        for name, val in info.get("checks", {}).items():
-            ok = val.get("ok") if isinstance(val, dict) else bool(val)
-            shown = val.get("value") if isinstance(val, dict) else val
-            rows.append([f"{part}: {name}", shown, ("check", bool(ok))])
-    for name, val in report.get("checks", {}).items():
-        ok = val.get("ok") if isinstance(val, dict) else bool(val)
-        rows.append([name, val.get("value") if isinstance(val, dict) else val, ("check", bool(ok))])
+    mesh = report.get("meshing")
+    if mesh:
+        rows.append(["meshing: worst interference of the deformed flexspline (mm²)", mesh.get("max_interference_mm2"),
+                     ("check", not mesh.get("interference"))])
+        rows.append(["meshing: teeth in contact at every wave-generator angle", mesh.get("teeth_in_contact"),
+                     ("check", mesh.get("teeth_in_contact", 0) > 0)])
+    inter = report.get("interference_3d")
+    if inter and "interference" in inter:
+        rows.append(["3D: deformed flexspline ∩ rigid spline beyond the mesh threshold", max(inter.get("volume_mm3", [0])),
+                     ("check", not inter.get("interference"))])
+    teeth = {"flexspline": report.get("drive", {}).get("flexspline_teeth"),
+             "rigid_spline": report.get("drive", {}).get("rigid_teeth"),
+             "pinion_cutter": report.get("cutter", {}).get("teeth")}
+    for part, p in report.get("parts", {}).items():
+        rows.append([f"{part}: B-rep valid, {p.get('solids')} solid(s)", p.get("solids"), ("check", bool(p.get("valid")))])
+        if "step_reimport_volume_mm3" in p and p.get("volume_mm3"):
+            rel = abs(p["step_reimport_volume_mm3"] / p["volume_mm3"] - 1)
+            rows.append([f"{part}: STEP re-import volume, relative difference", rel, ("check", rel <= 1e-6)])
+        stl = p.get("stl", {})
+        if stl:
+            ok = all(stl.get(k, True) for k in ("winding_consistent", "is_volume")) and bool(p.get("stl_watertight", True))
+            rows.append([f"{part}: STL watertight, consistent, volume error", stl.get("volume_rel_error"),
+                         ("check", ok and abs(stl.get("volume_rel_error", 0)) <= 5e-3)])
+        sec = p.get("section", {})
+        if sec:
+            rows.append([f"{part}: teeth read back from the mesh (design {teeth.get(part)})", sec.get("section_teeth"),
+                         ("check", teeth.get(part) in (None, sec.get("section_teeth")))])
+            rows.append([f"{part}: mesh section vs profile (mm)", sec.get("section_max_deviation_mm"),
+                         ("check", sec.get("section_max_deviation_mm", 0) <= sec.get("section_tolerance_mm", 1))])
+        if p.get("sketch_deviation_mm") is not None and p.get("sketch_tolerance_mm"):
+            rows.append([f"{part}: sketch deviation from the profile (mm)", p["sketch_deviation_mm"],
+                         ("check", p["sketch_deviation_mm"] <= p["sketch_tolerance_mm"])])
     return rows
 
 
@@ -131,8 +155,8 @@ def write_html(report: dict[str, Any], folder: Path) -> Path:
         parts.append(_kv(meshing, [("model", "model"), ("max_interference_mm2", "worst interference (mm²)"),
                                    ("min_backlash_mm", "minimum backlash (mm)"), ("teeth_in_contact", "teeth in contact"),
                                    ("contact_fraction", "fraction of teeth in contact")]))
-        parts.append(_img(folder, "plots/backlash.png", "backlash map"))
-        parts.append(_img(folder, "plots/meshing.png", "meshing frame"))
+        parts.append(_img(folder, "plots/meshing_backlash.png", "backlash map"))
+        parts.append(_img(folder, "plots/meshing_frame.png", "meshing frame"))
     inter = report.get("interference_3d")
     if inter:
         parts.append("<h2>3D interference of the assembled, deformed gear set</h2>")
