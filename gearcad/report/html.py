@@ -94,7 +94,9 @@ def _checks(report: dict[str, Any]) -> list[list[Any]]:
             rows.append([f"{part}: STEP re-import volume, relative difference", rel, ("check", rel <= 1e-6)])
         stl = p.get("stl", {})
         if stl:
-            ok = all(stl.get(k, True) for k in ("winding_consistent", "is_volume")) and bool(p.get("stl_watertight", True))
+            # None: not meaningful for the whole file (touching solids share vertices), checked per solid instead
+            ok = all(stl.get(k) in (True, None) for k in ("winding_consistent", "is_volume")) and bool(
+                p.get("stl_watertight", True))
             rows.append([f"{part}: STL watertight, consistent, volume error", stl.get("volume_rel_error"),
                          ("check", ok and abs(stl.get("volume_rel_error", 0)) <= 5e-3)])
         sec = p.get("section", {})
