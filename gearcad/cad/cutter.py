@@ -7,10 +7,8 @@ the running drive.
 
 from __future__ import annotations
 
-from build123d import Face
-
 from gearcad.cad.part import Part
-from gearcad.cad.sketch import circle_curve, closed_wire, sketch_profile, toothed_wire
+from gearcad.cad.sketch import circle_curve, closed_wire, planar_face, sketch_profile, toothed_wire
 from gearcad.cad.solids import extrude
 from gearcad.design import DriveDesign
 from gearcad.errors import DesignError
@@ -31,7 +29,8 @@ def build_cutter(design: DriveDesign, profile: Profile) -> Part:
     sk = sketch_profile(prof, design.cutter_teeth, design.export.sketch_tolerance * design.module)
     bore = circle_curve(dims.bore_diameter / 2, label="bore")
     z0 = design.dimensions.flexspline.length + 0.2 * design.flexspline_pitch_radius
-    cutter = extrude(Face(toothed_wire(sk), [closed_wire([bore])]), z0, dims.face_width)
+    face = planar_face(toothed_wire(sk), sk.counter_clockwise, [(closed_wire([bore]), True)])
+    cutter = extrude(face, z0, dims.face_width)
     info = {"teeth": design.cutter_teeth, "face_width_mm": dims.face_width, "bore_diameter_mm": dims.bore_diameter,
             "print_clearance_mm": dims.print_clearance, "z_range_mm": [z0, z0 + dims.face_width]}
     return Part("pinion_cutter", cutter, 1, COLOR, sk, z0 + dims.face_width / 2, [sk.outline(), [bore]],

@@ -7,10 +7,8 @@ centred axially on the flexspline's toothed rim.
 
 from __future__ import annotations
 
-from build123d import Face
-
 from gearcad.cad.part import Part
-from gearcad.cad.sketch import circle_curve, closed_wire, sketch_profile, toothed_wire
+from gearcad.cad.sketch import circle_curve, closed_wire, planar_face, sketch_profile, toothed_wire
 from gearcad.cad.solids import extrude, hole_circles
 from gearcad.design import DriveDesign
 from gearcad.errors import DesignError
@@ -36,7 +34,8 @@ def build_rigid_spline(design: DriveDesign, ps: ProfileSet) -> Part:
     holes = [circle_curve(r, (x, y), label="bolt_hole")
              for x, y, r in hole_circles(dims.bolt_holes, dims.bolt_circle_diameter, dims.bolt_hole_diameter,
                                          phase=3.141592653589793 / max(dims.bolt_holes, 1))] if dims.bolt_holes else []
-    face = Face(closed_wire([outer]), [toothed_wire(sk), *(closed_wire([h]) for h in holes)])
+    face = planar_face(closed_wire([outer]), True,
+                       [(toothed_wire(sk), sk.counter_clockwise), *((closed_wire([h]), True) for h in holes)])
     z_mid = flex.length - flex.face_width / 2
     ring = extrude(face, z_mid - dims.width / 2, dims.width)
     info = {"profile": dims.profile, "teeth": design.z_c, "outer_diameter_mm": dims.outer_diameter,

@@ -21,23 +21,24 @@ from dataclasses import dataclass, field
 import numpy as np
 from OCP.Approx import Approx_ParametrizationType
 from OCP.BRep import BRep_Tool
-from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeWire, BRepBuilderAPI_Transform
+from OCP.BRepBuilderAPI import (BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeFace, BRepBuilderAPI_MakeWire,
+                                BRepBuilderAPI_Transform)
 from OCP.GC import GC_MakeArcOfCircle
 from OCP.Geom import Geom_BSplineCurve
 from OCP.GeomAbs import GeomAbs_C2
 from OCP.GeomAPI import GeomAPI_PointsToBSpline, GeomAPI_ProjectPointOnCurve
-from OCP.gp import gp_Ax1, gp_Ax2, gp_Circ, gp_Dir, gp_Pnt, gp_Trsf
+from OCP.gp import gp_Ax1, gp_Ax2, gp_Circ, gp_Dir, gp_Pln, gp_Pnt, gp_Trsf
 from OCP.TColgp import TColgp_Array1OfPnt
 from OCP.TColStd import TColStd_Array1OfInteger, TColStd_Array1OfReal
 from OCP.TopoDS import TopoDS, TopoDS_Edge
 
-from build123d import Wire
+from build123d import Face, Wire
 
 from gearcad.errors import GeometryError
 from gearcad.geometry.curves import Profile, Segment, polyline_distance, segment_turn
 
-__all__ = ["Curve2D", "ToothSketch", "approximate_points", "closed_wire", "circle_curve", "dense_polyline_distance", "sketch_profile",
-           "toothed_wire"]
+__all__ = ["Curve2D", "ToothSketch", "approximate_points", "closed_wire", "circle_curve", "dense_polyline_distance",
+           "planar_face", "signed_area", "sketch_profile", "toothed_wire"]
 
 _MIRROR = np.array([-1.0, 1.0])
 
@@ -300,6 +301,17 @@ class ToothSketch:
             out[c.kind] = out.get(c.kind, 0) + 1
         return out
 
+    @property
+    def counter_clockwise(self) -> bool:
+        """Whether :func:`toothed_wire` runs counter-clockwise (seen from +z).
+
+        The signed area of the pitch's sector (origin, pitch curve) is 1/teeth
+        of the whole loop's signed area: the spokes of neighbouring sectors cancel.
+        """
+        pts = np.vstack([np.zeros((1, 2))] + [c.points(np.linspace(0.0, 1.0, 16, endpoint=False)) for c in self.curves]
+                        + [self.curves[-1].end[None, :]])
+        return _shoelace(pts) > 0.0
+
     def outline(self) -> list[Curve2D]:
         """The whole closed outline, ``teeth`` pitches, as plain curves."""
         return [c.rotated(-k * self.pitch) for k in range(self.teeth) for c in self.curves]
@@ -357,6 +369,34 @@ def circle_curve(radius: float, center: tuple[float, float] = (0.0, 0.0), label:
     """A full circle (counter-clockwise from +x)."""
     return Curve2D("arc", label, {"center": np.asarray(center, float), "radius": float(radius), "a0": 0.0,
                                   "a1": 2 * math.pi})
+
+
+def _shoelace(p: np.ndarray) -> float:
+    x, y = p[:, 0], p[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+
+
+def signed_area(curves: list[Curve2D], samples: int = 16) -> float:
+    """Signed area (positive: counter-clockwise) of a closed chain of curves, from sample points."""
+    return _shoelace(np.vstack([c.points(np.linspace(0.0, 1.0, samples, endpoint=False)) for c in curves]))
+
+
+def planar_face(outer: Wire, outer_ccw: bool, holes: list[tuple[Wire, bool]] = ()) -> Face:
+    """The face in the XY plane bounded by ``outer`` with ``holes``, given each wire's sense (ccw seen from +z).
+
+    Every wire is oriented as the face needs (outer counter-clockwise, holes
+    clockwise) from its known sense: no shape fixing, which took 0.6 s for
+    a 200-tooth outline in build123d's ``Face(outer, inner)``.
+    """
+    def oriented(w: Wire, ccw: bool, want_ccw: bool):
+        return w.wrapped if ccw == want_ccw else TopoDS.Wire_s(w.wrapped.Reversed())
+
+    mk = BRepBuilderAPI_MakeFace(gp_Pln(gp_Pnt(0, 0, 0), gp_Dir(0, 0, 1)), oriented(outer, outer_ccw, True), True)
+    for w, ccw in holes:
+        mk.Add(oriented(w, ccw, False))
+    if not mk.IsDone():
+        raise GeometryError(f"planar face construction failed (error {mk.Error()})")
+    return Face(mk.Face())
 
 
 def closed_wire(curves: list[Curve2D]) -> Wire:

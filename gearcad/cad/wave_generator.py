@@ -21,10 +21,11 @@ import math
 from collections.abc import Callable
 
 import numpy as np
-from build123d import Compound, Face
+from build123d import Compound
 
 from gearcad.cad.part import Part
-from gearcad.cad.sketch import Curve2D, approximate_points, circle_curve, closed_wire, curve_deviation
+from gearcad.cad.sketch import (Curve2D, approximate_points, circle_curve, closed_wire, curve_deviation, planar_face,
+                                signed_area)
 from gearcad.cad.solids import extrude
 from gearcad.design import DriveDesign
 from gearcad.errors import GeometryError
@@ -99,10 +100,14 @@ def build_wave_generator(design: DriveDesign, w: Callable[[np.ndarray], np.ndarr
         dev = max(dev, dk)
     bore = circle_curve(g.hub_bore_diameter / 2, label="hub_bore")
     z0 = flex.length - flex.face_width / 2 - g.width / 2
-    wires = {k: closed_wire(c) for k, c in loops.items()}
-    outer = extrude(Face(wires["outer_race_outside"], [wires["outer_race_bore"]]), z0, g.width)
-    inner = extrude(Face(wires["inner_race_outside"], [wires["cam"]]), z0, g.width)
-    hub = extrude(Face(closed_wire(loops["cam"]), [closed_wire([bore])]), z0, g.width)
+    loops["hub_bore"] = [bore]
+
+    def ring(outer: str, inner: str):  # own wires per solid: the solids touch but share no edges
+        return extrude(planar_face(closed_wire(loops[outer]), signed_area(loops[outer]) > 0,
+                                   [(closed_wire(loops[inner]), signed_area(loops[inner]) > 0)]), z0, g.width)
+
+    outer, inner, hub = ring("outer_race_outside", "outer_race_bore"), ring("inner_race_outside", "cam"), \
+        ring("cam", "hub_bore")
     # one compound of three solids, one name and colour (per-child colours made the STEP order vary)
     shape = Compound([hub, inner, outer])
     info = {"deformation": design.wave_generator.deformation, "w0_mm": w0, "neutral_radius_mm": r_m,
