@@ -164,3 +164,45 @@ def test_small_design_rear_face_overlap_matches_2d(small_drive):
     assert areas[0] > 0 and areas[-1] == 0  # 2D: only the rear end of the face overlaps
     assert r["interference"] == [True]
     assert r["volume_mm3"][0] == pytest.approx(v2d, rel=0.25)  # measured 1.65e-5 vs 1.90e-5 mm^3: um-deep, near mesh noise
+
+
+def test_deformed_rim_step(small_drive, tmp_path):
+    from gearcad.cad.deformed import write_deformed
+    from gearcad.checks.step import check_step, step_summary
+
+    d, ps, parts = small_drive
+    omega = math.radians(7.0)
+    info = write_deformed(ps, parts, tmp_path, omega)
+    assert info["valid"] and info["solids"] == 1
+    assert info["spline_deviation_mm"] <= 1.01 * info["spline_tolerance_mm"]
+    # the solid is what its sections predict; inextensible rim: the volume is kept to first order in w0 / r
+    assert info["volume_mm3"] == pytest.approx(info["section_volume_mm3"], rel=2e-5)
+    assert info["volume_mm3"] == pytest.approx(info["undeformed_volume_mm3"], rel=5e-4)
+    assert info["volume_mm3"] != pytest.approx(info["undeformed_volume_mm3"], rel=1e-9)  # it did move
+    rim = step_summary(str(tmp_path / "step" / "flexspline_deformed.step"))
+    check_step("flexspline_deformed", rim, info["volume_mm3"], 1, label="flexspline_deformed")
+    asm = step_summary(str(tmp_path / "step" / "assembly_deformed.step"))
+    total = info["volume_mm3"] + _volume(parts.rigid_spline) + _volume(parts.wave_generator)
+    check_step("assembly_deformed", asm, total, 5, children=["flexspline_deformed", "rigid_spline", "wave_generator"])
+    # the rim is deformed and coned: along the major axis (turned by omega) the front face reaches w0 further
+    # out than round; across the minor axis the widest section is the rear one, pulled in by only (L - b) / L w0
+    bb = _box(tmp_path / "step" / "flexspline_deformed.step", omega)
+    r_tip = float(np.hypot(*ps.flexspline.sample(200).points.T).max())
+    assert bb[0] == pytest.approx(2 * (r_tip + d.w0), abs=0.02 * d.module)  # major axis
+    f = d.dimensions.flexspline
+    assert bb[1] == pytest.approx(2 * (r_tip - (f.length - f.face_width) / f.length * d.w0), abs=0.02 * d.module)
+
+
+def _box(path, omega: float) -> tuple[float, float]:
+    """Extent of a STEP solid along the turned major axis and along the minor axis (mm)."""
+    from build123d import Axis, import_step
+
+    shape = import_step(str(path)).rotate(Axis.Z, -math.degrees(omega))
+    bb = shape.bounding_box()
+    return bb.size.Y, bb.size.X
+
+
+def _volume(part) -> float:
+    from gearcad.cad.solids import volume
+
+    return volume(part.shape)

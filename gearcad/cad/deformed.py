@@ -1,0 +1,246 @@
+"""The deformed flexspline rim as a B-rep, and the drive assembled in its deformed state.
+
+The rim's toothed outline and bore (the very curves of the built flexspline,
+``Part.sketch`` / its bore circle) are sampled densely, every point is moved
+by the 2D model's displacement field
+(:class:`gearcad.checks.interference_3d.DisplacementField`: rigid tooth poses,
+neutral-line field under the teeth, cup coning ``s = z / L``) at the rear
+(``z = L - b``) and front (``z = L``) faces, and each deformed section is
+approximated by B-splines within ``export.sketch_tolerance`` (one spline per
+sketch curve, so the joints stay where the profile has them; a spline across
+a curvature jump needs many poles and gave wrong volumes; eight for the
+bore). Corresponding splines of the two sections are joined by ruled surfaces
+(``BRepOffsetAPI_ThruSections``, ruled): the coning is linear in z to within
+the field's measured z-interpolation error (~1e-6 mm). The ruled shells and
+the two planar caps are sewn into one closed solid (no boolean: a cut of the
+bore took 6x longer).
+
+Files (``folder/step/``): ``flexspline_deformed.step`` (the rim alone) and
+``assembly_deformed.step`` (deformed rim, rigid spline, wave generator turned
+to ``omega``; named and coloured like ``assembly.step``).
+
+Units: mm, rad (``omega`` is the wave generator's angle relative to the fixed
+rigid spline).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from build123d import Axis, Face, Location, Solid, Wire
+from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeSolid, BRepBuilderAPI_MakeWire, BRepBuilderAPI_Sewing
+from OCP.BRepLib import BRepLib
+from OCP.BRepOffsetAPI import BRepOffsetAPI_ThruSections
+from OCP.TopAbs import TopAbs_SHELL
+from OCP.TopoDS import TopoDS
+
+from gearcad.cad.part import Part
+from gearcad.cad.sketch import Curve2D, approximate_points, dense_polyline_distance
+from gearcad.cad.solids import count_solids, is_valid, volume
+from gearcad.errors import GeometryError
+
+__all__ = ["DeformedRim", "deformed_assembly", "deformed_rim", "write_deformed"]
+
+COLOR = (0.70, 0.72, 0.76)
+BORE_PIECES = 8
+REFINE = 4  # reference samples per fitted sample, for the measured spline deviation
+
+
+def _pitch_dense(sketch, per_curve: int) -> tuple[np.ndarray, list[int]]:
+    """Dense points of one pitch (left to right, without the next pitch's first point) and where each curve starts."""
+    pts, starts, n = [], [], 0
+    for c in sketch.curves:
+        p = c.points(np.linspace(0.0, 1.0, per_curve))[:-1]
+        starts.append(n)
+        pts.append(p)
+        n += len(p)
+    return np.vstack(pts), starts
+
+
+def _rotate(p: np.ndarray, a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.column_stack([c * p[:, 0] - s * p[:, 1], s * p[:, 0] + c * p[:, 1]])
+
+
+class DeformedRim:
+    """Deformed sections of the rim at one wave-generator angle and their B-spline approximations.
+
+    Args:
+        design: the DriveDesign.
+        flexspline: the built flexspline :class:`~gearcad.cad.part.Part` (its sketch and bore are used).
+        field: the displacement field (default :func:`~gearcad.checks.interference_3d.field_for_design`).
+        omega: wave-generator angle relative to the rigid spline (rad).
+        per_curve: dense samples per sketch curve.
+    """
+
+    def __init__(self, design, flexspline: Part, field=None, omega: float = 0.0, per_curve: int = 24):
+        from gearcad.checks.interference_3d import field_for_design
+
+        self.design = design
+        self.field = field or field_for_design(design)
+        self.omega = float(omega)
+        f = design.dimensions.flexspline
+        self.z0, self.z1 = f.length - f.face_width, f.length
+        self.tol = design.export.sketch_tolerance * design.module
+        sk = flexspline.sketch
+        pitch, self.starts = _pitch_dense(sk, per_curve)
+        ref, self.ref_starts = _pitch_dense(sk, REFINE * (per_curve - 1) + 1)
+        self.teeth = sk.teeth
+        self.n_pitch, self.n_ref = len(pitch), len(ref)
+        self.outline = np.vstack([_rotate(pitch, -k * sk.pitch) for k in range(sk.teeth)])  # closed, clockwise
+        self.reference = np.vstack([_rotate(ref, -k * sk.pitch) for k in range(sk.teeth)])
+        bore = [loop for loop in flexspline.outline if len(loop) == 1 and loop[0].is_full_circle]
+        self.bore_radius = float(bore[0][0].data["radius"])
+        t = np.linspace(0.0, 2 * math.pi, 4096, endpoint=False)
+        self.bore = self.bore_radius * np.column_stack([np.cos(t), np.sin(t)])  # closed, counter-clockwise
+
+    def _move(self, p: np.ndarray, z: float) -> np.ndarray:
+        return self.field.apply(np.column_stack([p, np.full(len(p), z)]), self.omega)[:, :2]
+
+    def section(self, z: float) -> tuple[np.ndarray, np.ndarray]:
+        """Deformed (outline, bore) points at height ``z`` (rigid-spline frame)."""
+        return self._move(self.outline, z), self._move(self.bore, z)
+
+    def curves(self, z: float) -> tuple[list[Curve2D], list[Curve2D], float]:
+        """B-splines of the deformed outline (one per sketch curve) and bore, and their largest deviation (mm)."""
+        outline, bore = self.section(z)
+        reference = self._move(self.reference, z)  # the deformed curves, REFINE times denser
+        n, nr = self.n_pitch, self.n_ref
+        bounds, rb = [*self.starts, n], [*self.ref_starts, nr]
+        out, dev = [], 0.0
+        for k in range(self.teeth):
+            for i in range(len(self.starts)):
+                idx = np.arange(k * n + bounds[i], k * n + bounds[i + 1] + 1) % len(outline)
+                c = approximate_points(outline[idx], self.tol, f"deformed_{k}_{i}")
+                out.append(c)
+                ridx = np.arange(k * nr + rb[i], k * nr + rb[i + 1] + 1) % len(reference)
+                dev = max(dev, _deviation(c, reference[ridx]))
+        m = len(bore) // BORE_PIECES
+        bcs = []
+        for k in range(BORE_PIECES):
+            idx = np.arange(k * m, (k + 1) * m + 1) % len(bore)
+            c = approximate_points(bore[idx], self.tol, f"deformed_bore_{k}")
+            bcs.append(c)
+            dev = max(dev, _deviation(c, bore[idx]))
+        return out, bcs, dev
+
+
+def _deviation(c: Curve2D, reference: np.ndarray) -> float:
+    """Largest distance of dense points of the deformed curve from the spline (sampled 4x denser; mm)."""
+    on = c.points(np.linspace(0.0, 1.0, 4 * len(reference)))
+    return float(dense_polyline_distance(reference, on).max())
+
+
+def _wire(curves: list[Curve2D], z: float):
+    mk = BRepBuilderAPI_MakeWire()
+    for c in curves:
+        mk.Add(c.edge())
+    if not mk.IsDone():
+        raise GeometryError(f"deformed section wire failed (error {mk.Error()})")
+    return Wire(mk.Wire()).moved(Location((0.0, 0.0, z)))
+
+
+def _ruled_shell(rear: Wire, front: Wire, what: str):
+    op = BRepOffsetAPI_ThruSections(False, True, 1e-6)
+    op.AddWire(rear.wrapped)
+    op.AddWire(front.wrapped)
+    op.CheckCompatibility(False)
+    op.Build()
+    if not op.IsDone():
+        raise GeometryError(f"{what}: ruled loft failed")
+    return op.Shape()
+
+
+def _rim_solid(o0: list[Curve2D], b0: list[Curve2D], o1: list[Curve2D], b1: list[Curve2D], z0: float,
+               z1: float) -> Solid:
+    """Ruled outline and bore between the sections, planar caps, sewn into one closed solid (no boolean)."""
+    wo0, wo1, wb0, wb1 = _wire(o0, z0), _wire(o1, z1), _wire(b0, z0), _wire(b1, z1)
+    sew = BRepBuilderAPI_Sewing(1e-6)
+    for sh in (_ruled_shell(wo0, wo1, "deformed rim outline"), _ruled_shell(wb0, wb1, "deformed rim bore"),
+               Face(wo0, [wb0]).wrapped, Face(wo1, [wb1]).wrapped):
+        sew.Add(sh)
+    sew.Perform()
+    shell = sew.SewedShape()
+    if shell.ShapeType() != TopAbs_SHELL:
+        raise GeometryError(f"deformed rim: sewing gave {shell.ShapeType()}, not one shell")
+    solid = BRepBuilderAPI_MakeSolid(TopoDS.Shell_s(shell)).Solid()
+    BRepLib.OrientClosedSolid_s(solid)
+    return Solid(solid)
+
+
+def _polygon_area(p: np.ndarray) -> float:
+    x, y = p[:, 0], p[:, 1]
+    return 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+
+
+def deformed_rim(design, flexspline: Part, omega: float = 0.0, field=None) -> Part:
+    """The deformed toothed rim at wave-generator angle ``omega`` as a valid closed solid (a Part).
+
+    ``info`` holds the volumes: the solid's, the undeformed rim's, and the
+    ruled solid's volume predicted from the deformed section polygons
+    (Simpson's rule on the linearly interpolated sections), and the largest
+    B-spline deviation from the deformed points.
+    """
+    rim = DeformedRim(design, flexspline, field, omega)
+    (o0, b0, d0), (o1, b1, d1) = rim.curves(rim.z0), rim.curves(rim.z1)
+    solid = _rim_solid(o0, b0, o1, b1, rim.z0, rim.z1)
+    b = rim.z1 - rim.z0
+    (po0, pb0), (po1, pb1) = ((rim._move(rim.reference, z), rim._move(rim.bore, z)) for z in (rim.z0, rim.z1))
+    a0 = _polygon_area(po0) - _polygon_area(pb0)
+    a1 = _polygon_area(po1) - _polygon_area(pb1)
+    am = _polygon_area(0.5 * (po0 + po1)) - _polygon_area(0.5 * (pb0 + pb1))
+    undeformed = (_polygon_area(rim.reference) - _polygon_area(rim.bore)) * b
+    vol = volume(solid)
+    info: dict[str, Any] = {
+        "wave_generator_deg": math.degrees(omega),
+        "z_range_mm": [rim.z0, rim.z1],
+        "volume_mm3": vol,
+        "undeformed_volume_mm3": undeformed,
+        "section_volume_mm3": b * (a0 + 4 * am + a1) / 6.0,
+        "valid": is_valid(solid),
+        "solids": count_solids(solid),
+        "spline_deviation_mm": max(d0, d1),
+        "spline_tolerance_mm": rim.tol,
+        "deformation": rim.field.deformation.describe() | {"factor": rim.field.factor, "coning": rim.field.coning},
+    }
+    return Part("flexspline_deformed", solid, 1, flexspline.color if flexspline.color else COLOR, None,
+                0.5 * (rim.z0 + rim.z1), [], max(d0, d1), info)
+
+
+def deformed_assembly(rim: Part, rigid_spline: Part, wave_generator: Part, omega: float):
+    """The deformed rim, the rigid spline and the wave generator turned by ``omega``: one labelled compound."""
+    from gearcad.cad.assembly import assembly
+
+    wg = Part(wave_generator.name, wave_generator.shape.rotate(Axis.Z, math.degrees(omega)),
+              wave_generator.expected_solids, wave_generator.color, None, wave_generator.section_z, [],
+              wave_generator.sketch_deviation, dict(wave_generator.info))
+    return assembly([rim, rigid_spline, wg], label="harmonic_drive_deformed")
+
+
+def write_deformed(ps, parts, folder: Path, omega: float = 0.0) -> dict[str, Any]:
+    """Write ``step/flexspline_deformed.step`` and ``step/assembly_deformed.step`` under ``folder``.
+
+    Args:
+        ps: the ProfileSet (``ps.design`` is used).
+        parts: the built :class:`~gearcad.cad.DriveParts`.
+        folder: output folder.
+        omega: wave-generator angle relative to the rigid spline (rad).
+
+    Returns:
+        The rim's ``info`` plus file paths and sizes (for report.json).
+    """
+    from gearcad.cad.export import write_step
+
+    rim = deformed_rim(ps.design, parts.flexspline, omega)
+    if not rim.info["valid"]:
+        raise GeometryError("deformed rim: the B-rep is not valid")
+    folder = Path(folder)
+    p_rim = folder / "step" / "flexspline_deformed.step"
+    p_asm = folder / "step" / "assembly_deformed.step"
+    size_rim = write_step(rim.labelled(), p_rim)
+    size_asm = write_step(deformed_assembly(rim, parts.rigid_spline, parts.wave_generator, omega), p_asm)
+    return {**rim.info, "files": {"flexspline_deformed": str(p_rim), "assembly_deformed": str(p_asm)},
+            "step_bytes": {"flexspline_deformed": size_rim, "assembly_deformed": size_asm}}
