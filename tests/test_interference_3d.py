@@ -114,6 +114,7 @@ def test_wave_generator_coning_wedge(default_drive, default_result):
     r = default_result
     # first order: overlap depth (1 - z/L) w0 max(cos 2 phi, 0) over the bore, where the WG spans the face
     wedge = f.rim_bore_radius * d.w0 * 2.0 * f.face_width**2 / (2.0 * f.length)
+    assert r["wave_generator_coning_wedge_mm3"] == pytest.approx(wedge, rel=1e-6)
     for v, thr in zip(r["wave_generator_volume_mm3"], r["wave_generator_threshold_mm3"]):
         assert v == pytest.approx(wedge, rel=0.03)
         assert v > 100 * thr

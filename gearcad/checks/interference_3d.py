@@ -36,7 +36,15 @@ clockwise, in the flexspline's own frame, tooth 0 on +y) and height ``z``:
 the flexspline has then turned by the output rotation ``-omega (z_c - z_f) /
 z_f`` (built into the tooth phases). The wave generator is turned by
 ``omega``; it is used as built (prismatic, its own ``w0`` over its whole
-width).
+width). Against the coned bore that prism overlaps the rim wherever
+``s < 1``: a wedge of first-order volume ``2 r_b * int |w0_wg - s(z) w0| dz``
+over the wave generator's width (reported as
+``wave_generator_coning_wedge_mm3``; 43.6 mm^3 on the default design, whose
+wave generator spans the whole face). It is a real property of the parts as
+modelled (a rigid prismatic cam/race in a coned cup), not mesh noise;
+``check_interference_3d`` therefore checks the rigid spline only, and the
+fit of the wave generator itself is measured against the uniformly deformed
+bore (``DisplacementField.without_coning``).
 
 Interference and contact
 ------------------------
@@ -470,7 +478,13 @@ def interference_3d(design, parts, angles_deg: list[float] | None = None, settin
     chord = {k: v for k, v in M.chord.items() if k not in ("rigid_crop_radius", "flexspline_tip_radius")}
     dev_r = chord["flexspline"] + chord["rigid_spline"] + M.z_error
     dev_w = chord["flexspline_bore"] + chord["wave_generator"] + M.z_error
+    wz0, wz1 = M.wg_z_range
+    zz = np.linspace(max(wz0, M.z_range[0]), min(wz1, M.z_range[1]), 201)
+    w_wg = float(parts.wave_generator.info["w0_mm"])
+    depth = np.abs(w_wg - field.scale(zz) * field.deformation.w0)  # at the axes; x max(+-cos 2 phi, 0) around
+    wedge = 2.0 * design.dimensions.flexspline.rim_bore_radius * float(np.trapezoid(depth, zz)) if zz[-1] > zz[0] else 0.0
     res.update({
+        "wave_generator_coning_wedge_mm3": wedge,
         "units": {"volume": "mm^3", "length": "mm", "angle": "deg", "time": "s"},
         "angles_relative_to": "rigid spline (fixed); the flexspline has turned by the output rotation",
         "deformation": field.deformation.describe() | {"factor": field.factor, "coning": field.coning},
