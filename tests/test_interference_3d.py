@@ -152,7 +152,10 @@ def test_overdeformed_design_interferes_like_the_2d_model(small_drive):
 
 
 def test_small_design_rear_face_overlap_matches_2d(small_drive):
-    """100/102 teeth: the 2D analysis finds a ~3 um overlap at the rear face, ~65 deg from the major axis; so does 3D."""
+    """100/102 teeth: the 2D analysis finds a ~3 um overlap at the rear face, ~65 deg from the major axis.
+
+    So does the 3D check, with about the volume the 2D overlap areas integrate to.
+    """
     d, ps, parts = small_drive
     field = field_for_design(d)
     r = interference_3d(d, parts, angles_deg=[0.0], min_gap=False)
@@ -164,7 +167,8 @@ def test_small_design_rear_face_overlap_matches_2d(small_drive):
     v2d = float(np.trapezoid(areas, zs))
     assert areas[0] > 0 and areas[-1] == 0  # 2D: only the rear end of the face overlaps
     assert r["interference"] == [True]
-    assert r["volume_mm3"][0] == pytest.approx(v2d, rel=0.25)  # measured 1.65e-5 vs 1.90e-5 mm^3: um-deep, near mesh noise
+    # measured 1.65e-5 (3D) vs 1.90e-5 mm^3 (2D): um-deep, near the mesh noise
+    assert r["volume_mm3"][0] == pytest.approx(v2d, rel=0.25)
 
 
 def test_deformed_rim_step(small_drive, tmp_path):

@@ -316,7 +316,8 @@ class DisplacementField:
             out[sel, 1] = sn * lx[sel] + c * ly[sel] + P.offset[:, 1]
         return out
 
-    def z_interpolation_error(self, section: np.ndarray, z0: float, z1: float, divisions: int, omega: float = 0.0) -> float:
+    def z_interpolation_error(self, section: np.ndarray, z0: float, z1: float, divisions: int,
+                              omega: float = 0.0) -> float:
         """Largest distance between the exact field and its linear interpolation between mesh slices (mm)."""
         zs = np.linspace(z0, z1, divisions + 2)
         worst = 0.0
@@ -371,7 +372,7 @@ class _Meshes:
     build_s: float
 
 
-def _rigid_cropped_section(part, design, settings: MeshSettings, reach: float) -> tuple[list[np.ndarray], float]:
+def _rigid_cropped_section(part, settings: MeshSettings, reach: float) -> tuple[list[np.ndarray], float]:
     """The rigid ring's toothed bore inside a circle at ``reach`` (the part beyond cannot meet the rim)."""
     tooth = toothed_polygon(part.sketch, settings.chord, settings.dense)
     r_out = min(reach, 0.5 * part.info["outer_diameter_mm"])
@@ -386,7 +387,7 @@ def _build_meshes(design, parts, settings: MeshSettings, field: DisplacementFiel
     flex_sec = flexspline_rim_section(parts.flexspline, settings)
     r_flex = float(np.hypot(flex_sec[0][:, 0], flex_sec[0][:, 1]).max())
     reach = design.rigid_root_radius + 2.0 * design.module + max(0.0, field.factor - 1.0) * design.w0
-    rigid_sec, r_crop = _rigid_cropped_section(parts.rigid_spline, design, settings, reach)
+    rigid_sec, r_crop = _rigid_cropped_section(parts.rigid_spline, settings, reach)
     wg_sec = wave_generator_section(parts.wave_generator, settings)
 
     def pitch_dense(sketch):
@@ -482,7 +483,8 @@ def interference_3d(design, parts, angles_deg: list[float] | None = None, settin
     zz = np.linspace(max(wz0, M.z_range[0]), min(wz1, M.z_range[1]), 201)
     w_wg = float(parts.wave_generator.info["w0_mm"])
     depth = np.abs(w_wg - field.scale(zz) * field.deformation.w0)  # at the axes; x max(+-cos 2 phi, 0) around
-    wedge = 2.0 * design.dimensions.flexspline.rim_bore_radius * float(np.trapezoid(depth, zz)) if zz[-1] > zz[0] else 0.0
+    r_b = design.dimensions.flexspline.rim_bore_radius
+    wedge = 2.0 * r_b * float(np.trapezoid(depth, zz)) if zz[-1] > zz[0] else 0.0
     res.update({
         "wave_generator_coning_wedge_mm3": wedge,
         "units": {"volume": "mm^3", "length": "mm", "angle": "deg", "time": "s"},
