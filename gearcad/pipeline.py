@@ -146,9 +146,29 @@ class Job:
             for part in parts:
                 report[part.name]["dxf"] = check_dxf(folder / "dxf" / f"{part.name}.dxf", dxf_counts[part.name],
                                                      outline_length(part))
+        with self.stage("interference 3d"):
+            from gearcad.checks.interference_3d import interference_3d
+
+            # a design verdict, not a broken file: reported (and flagged by the CLI), the build completes
+            self.report["interference_3d"] = interference_3d(self.design, parts)
+        with self.stage("export deformed"):
+            from gearcad.cad.deformed import write_deformed
+
+            deformed = write_deformed(ps, parts, folder, omega=0.0)
+            deformed["files"] = {k: str(Path(v).relative_to(folder)) for k, v in deformed["files"].items()}
+            self.report["deformed"] = deformed
         with self.stage("check step (re-import)"):
             files = [folder / "step" / f"{p.name}.step" for p in parts] + [folder / "step" / "assembly.step"]
-            back = reimport_all(files, ex.check_workers)
+            deformed_files = [folder / f for f in deformed["files"].values()]
+            back = reimport_all(files + deformed_files, ex.check_workers)
+            rim = back[str(folder / deformed["files"]["flexspline_deformed"])]
+            check_step("flexspline_deformed", rim, deformed["volume_mm3"], 1, label="flexspline_deformed")
+            deformed["step_reimport_volume_mm3"] = rim["volume_mm3"]
+            asm = back[str(folder / deformed["files"]["assembly_deformed"])]
+            check_step("assembly_deformed", asm, deformed["volume_mm3"] + report["rigid_spline"]["volume_mm3"]
+                       + report["wave_generator"]["volume_mm3"], 1 + parts.rigid_spline.expected_solids
+                       + parts.wave_generator.expected_solids, label="harmonic_drive_deformed",
+                       children=["flexspline_deformed", "rigid_spline", "wave_generator"])
             for part in parts:
                 s = back[str(folder / "step" / f"{part.name}.step")]
                 check_step(part.name, s, report[part.name]["volume_mm3"], part.expected_solids, label=part.name)
@@ -165,6 +185,22 @@ class Job:
                                    "volume_mm3": total}
         self.report["export"] = {"stl_linear_tolerance_mm": lin, "stl_angular_tolerance_deg": ex.stl_angular_tolerance,
                                  "sketch_tolerance_mm": ex.sketch_tolerance * self.design.module}
+
+    def design_warnings(self) -> list[str]:
+        """Interference found by the 2D meshing analysis or the 3D check, with the amounts."""
+        out = []
+        mesh = self.report.get("meshing")
+        if mesh and mesh.get("interference"):
+            w = mesh.get("worst_interference") or {}
+            out.append(f"2D meshing: interference {mesh['max_interference_mm2']:.3e} mm^2 (backlash "
+                       f"{w.get('backlash_mm', float('nan')) * 1000:.2f} um) in the {w.get('section', '?')} section, "
+                       f"{w.get('from_major_axis_deg', float('nan')):.1f} deg from the major axis")
+        inter = self.report.get("interference_3d")
+        if inter:
+            for ang, bad, vol in zip(inter["angles_deg"], inter["interference"], inter["volume_mm3"]):
+                if bad:
+                    out.append(f"3D: deformed flexspline overlaps the rigid spline by {vol:.3e} mm^3 at {ang:.3f} deg")
+        return out
 
     def finish(self, folder: Path) -> None:
         files = {str(p.relative_to(folder)) for p in folder.rglob("*") if p.is_file()}
