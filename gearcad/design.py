@@ -88,6 +88,8 @@ class HobInputs:
 class FlexsplineInputs:
     """``[flexspline]``: tooth heights of the flexspline."""
 
+    profile: str = param("hob", "-", "tooth made by the CTC hob (normal method), or given directly as CTC arcs "
+                         "([flexspline_ctc])", choices=("hob", "ctc"))
     addendum: float = param(0.8, "m", "tip circle above the (shifted) pitch circle: r_tip = r + (x + addendum) m",
                             minimum=0.0, exclusive_minimum=True)
     type: str = param("cup", "-", "cup (diaphragm and boss inside) or hat (flange outward)", choices=("cup", "hat"))
@@ -196,6 +198,22 @@ class ExportInputs:
 
 
 @dataclass(frozen=True)
+class FlexsplineCTCInputs:
+    """``[flexspline_ctc]``: the flexspline tooth given directly as CTC arcs (``flexspline.profile = "ctc"``).
+
+    Right flank, in the tooth frame: origin on the tooth axis at the pitch circle, y outwards.
+    The tip and root circles stay those of the design (``flexspline.addendum``, ``hob.addendum``),
+    so every other part fits unchanged.
+    """
+
+    tip_radius: float = param(1.3, "m", "radius of the convex tip arc", minimum=0.0, exclusive_minimum=True)
+    tip_center: list[float] = param([-0.5272, -0.1946], "m", "[x, y] of the tip-arc centre (default: the default hob's "
+                                    "tooth shape)")
+    root_radius: float = param(1.4, "m", "radius of the concave root arc", minimum=0.0, exclusive_minimum=True)
+    root_center: list[float] = param([2.1920, 0.2288], "m", "[x, y] of the root-arc centre")
+
+
+@dataclass(frozen=True)
 class MeshingInputs:
     """``[meshing]``: the 2D meshing analysis of the deformed flexspline against the rigid spline."""
 
@@ -233,6 +251,7 @@ class DriveDesign:
     rigid: RigidInputs = field(default_factory=RigidInputs)
     cutter: CutterInputs = field(default_factory=CutterInputs)
     sampling: SamplingInputs = field(default_factory=SamplingInputs)
+    flexspline_ctc: FlexsplineCTCInputs = field(default_factory=FlexsplineCTCInputs)
     wave_generator: WaveGeneratorInputs = field(default_factory=WaveGeneratorInputs)
     meshing: MeshingInputs = field(default_factory=MeshingInputs)
     export: ExportInputs = field(default_factory=ExportInputs)

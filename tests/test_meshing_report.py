@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from gearcad.report.meshing_section import meshing_analysis
 
@@ -36,3 +37,23 @@ def test_zero_allowance_is_flagged(default_profiles):
     assert rep["max_interference_mm2"] > 0
     w = rep["worst_interference"]
     assert w["backlash_mm"] < 0 and np.isfinite(w["from_major_axis_deg"])
+
+
+def test_flexspline_given_directly_as_ctc():
+    """The literature's route: the flexspline tooth given as CTC arcs, conjugated by the same machinery."""
+    from gearcad.design import DriveDesign, FlexsplineInputs, HobInputs
+    from gearcad.errors import DesignError
+    from gearcad.geometry.chain import compute_profiles
+
+    ps = compute_profiles(DriveDesign(flexspline=FlexsplineInputs(profile="ctc")))
+    kinds = {(s.label, s.kind) for s in ps.flexspline.segments}
+    assert kinds <= {("tip_arc", "arc"), ("line", "line"), ("root_arc", "arc"), ("land", "arc")}
+    d = ps.design
+    r = np.hypot(*ps.flexspline.sample(800).points.T)
+    assert r.max() == pytest.approx(d.flexspline_tip_radius, abs=1e-9)
+    assert r.min() == pytest.approx(d.flexspline_root_radius, abs=1e-9)
+    assert ps.roundtrip_max < 1e-9 and ps.rigid_fit.rms < 1e-3 * d.module
+    rep = meshing_analysis(ps)
+    assert not rep["interference"] and rep["teeth_in_contact"] >= 1
+    with pytest.raises(DesignError):
+        compute_profiles(DriveDesign(flexspline=FlexsplineInputs(profile="ctc"), hob=HobInputs(profile_shift=0.1)))

@@ -79,6 +79,23 @@ def fit_frame_offset(design: DriveDesign) -> np.ndarray:
     return np.array([-np.pi * design.module / 2.0, design.rigid_pitch_radius])
 
 
+def ctc_flexspline(design: DriveDesign):
+    """The directly given CTC flexspline tooth with the design's tip and root circles."""
+    from gearcad.geometry.ctc_flexspline import CTCFlexspline
+
+    if design.hob.profile_shift != 0.0:
+        raise DesignError(("flexspline.profile", "hob.profile_shift"), "a directly given CTC tooth takes no profile shift")
+    f = design.flexspline_ctc
+    for key in ("tip_center", "root_center"):
+        v = getattr(f, key)
+        if len(v) != 2:
+            raise DesignError(f"flexspline_ctc.{key}", f"must be two numbers [x, y] in modules, got {v!r}")
+    m = design.module
+    return CTCFlexspline.from_modules(m, design.z_f, f.tip_radius, tuple(f.tip_center), f.root_radius,
+                                      tuple(f.root_center), design.flexspline.addendum, design.hob.addendum,
+                                      design.dimensions.flexspline.rim_thickness / m)
+
+
 def _exact_land(seg: Segment, convex: bool) -> Segment:
     """Replace a generated concentric circle by an exact arc about the origin."""
     p, _ = seg.evaluate(np.linspace(0.0, 1.0, 5))
@@ -134,8 +151,14 @@ def compute_profiles(design: DriveDesign) -> ProfileSet:
         cut = find_undercut(kept)
         return cut.segments + [concentric_land(tip_radius, x, np.pi / 2, convex=True)], cut.undercuts
 
-    flex_half_part, undercuts["flexspline"] = flex_half(design.flexspline_tip_radius, "flexspline.addendum")
-    flex_gen_half, _ = flex_half(design.flexspline_generating_tip_radius, "rigid.clearance")
+    if design.flexspline.profile == "ctc":
+        ctc = ctc_flexspline(design)
+        flex_half_part = ctc.left_half()
+        flex_gen_half = ctc.left_half(extra_tip=design.rigid.clearance * m)
+        undercuts["flexspline"] = []
+    else:
+        flex_half_part, undercuts["flexspline"] = flex_half(design.flexspline_tip_radius, "flexspline.addendum")
+        flex_gen_half, _ = flex_half(design.flexspline_generating_tip_radius, "rigid.clearance")
     flexspline = Profile("flexspline", flex_half_part).mirrored_full()
 
     # --- 2. rigid spline conjugate to the flexspline (internal-gear model) --
