@@ -65,8 +65,34 @@ def test_reexport_is_byte_identical(built):
     a, b = built
     for f in sorted(a.rglob("*")):
         rel = f.relative_to(a)
-        if f.is_file() and rel.parts[0] in ("step", "stl", "3mf", "dxf") and rel.name != "assembly.step":
+        if f.is_file() and rel.parts[0] in ("step", "stl", "3mf", "dxf"):
             assert f.read_bytes() == (b / rel).read_bytes(), rel
+    assert (a / "step" / "assembly.step").read_bytes() == (b / "step" / "assembly.step").read_bytes()
+
+
+def test_assembly_names_and_colours(built):
+    """The assembly re-imports with every part (and the wave generator's three solids) named, coloured, in place."""
+    from build123d import import_step
+
+    from gearcad.cad.solids import count_solids, is_valid, volume
+
+    a, _ = built
+    rep = json.loads((a / "report.json").read_text())
+    asm = import_step(str(a / "step" / "assembly.step"))
+    assert asm.label == "harmonic_drive" and is_valid(asm)
+    colours = {"flexspline": (0.70, 0.72, 0.76), "rigid_spline": (0.80, 0.50, 0.20),
+               "pinion_cutter": (0.85, 0.72, 0.25), "wave_generator": (0.25, 0.45, 0.75)}
+    children = {c.label: c for c in asm.children}
+    assert sorted(children) == sorted(colours)
+    for name, rgb in colours.items():
+        c = children[name]
+        assert tuple(c.color)[:3] == pytest.approx(rgb, abs=1e-6), name
+        assert volume(c) == pytest.approx(rep["parts"][name]["volume_mm3"], rel=1e-6), name
+        assert count_solids(c) == rep["parts"][name]["solids"]
+    wg = {c.label: c for c in children["wave_generator"].children}
+    assert sorted(wg) == ["hub", "inner_race", "outer_race"]
+    assert tuple(wg["inner_race"].color)[:3] != tuple(wg["hub"].color)[:3]
+    assert sum(volume(c) for c in wg.values()) == pytest.approx(rep["parts"]["wave_generator"]["volume_mm3"], rel=1e-6)
 
 
 def test_every_file_reads_back(built):

@@ -6,7 +6,13 @@ Layout under the output folder::
     stl/<part>.stl   3mf/<part>.3mf   dxf/<part>.dxf
 
 * STEP: AP214, millimetres, names and colours from the labels, a fixed
-  timestamp, no p-curves (2.7 times smaller files, same solids).
+  timestamp, no p-curves (2.7 times smaller files, same solids). OCC's XCAF
+  writer appends the colour blocks (one MECHANICAL_DESIGN_GEOMETRIC_PRESENTATION_
+  REPRESENTATION with its styled items per coloured component) in the order
+  of a shape-keyed hash map, i.e. of memory addresses: files with several
+  coloured components (the assembly) came out in a different order on every
+  run. :func:`canonical_styles` sorts those blocks by their content and
+  renumbers them, so the same config gives byte-identical files.
 * STL (binary) and 3MF: one triangulation per part with an ABSOLUTE chord
   deviation ``export.stl_linear_tolerance`` and angular deviation
   ``export.stl_angular_tolerance`` (BRepMesh, after clearing any older mesh).
@@ -18,6 +24,8 @@ Layout under the output folder::
 
 from __future__ import annotations
 
+import io
+import re
 import uuid
 from pathlib import Path
 
@@ -31,18 +39,137 @@ from gearcad.cad.part import Part
 from gearcad.cad.sketch import Curve2D
 from gearcad.errors import GeometryError
 
-__all__ = ["STEP_TIMESTAMP", "export_part_step", "write_3mf", "write_dxf", "write_step", "write_stl"]
+__all__ = ["STEP_TIMESTAMP", "canonical_styles", "export_part_step", "write_3mf", "write_dxf", "write_step",
+           "write_stl"]
 
 STEP_TIMESTAMP = "2000-01-01T00:00:00"
 _UUID_NS = uuid.uuid5(uuid.NAMESPACE_URL, "https://github.com/gearcad")  # gearcad's namespace for 3MF UUIDs
 
 
 def write_step(shape: Shape, path: Path) -> int:
-    """AP214 STEP in mm with a fixed timestamp; returns the file size."""
+    """AP214 STEP in mm with a fixed timestamp and canonical colour blocks; returns the file size."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    if not export_step(shape, str(path), unit=Unit.MM, write_pcurves=False, timestamp=STEP_TIMESTAMP):
+    buf = io.BytesIO()
+    if not export_step(shape, buf, unit=Unit.MM, write_pcurves=False, timestamp=STEP_TIMESTAMP):
         raise GeometryError(f"STEP export failed: {path}")
-    return path.stat().st_size
+    data = canonical_styles(buf.getvalue())
+    path.write_bytes(data)
+    return len(data)
+
+
+_MDGPR = b"MECHANICAL_DESIGN_GEOMETRIC_PRESENTATION_REPRESENTATION("
+_REF = re.compile(rb"#(\d+)")
+
+
+def _records(text: bytes) -> list[bytes] | None:
+    """Split ``#n = ...;`` records (a ';' inside a quoted string does not end a record)."""
+    out, start, quoted = [], 0, False
+    for i, ch in enumerate(text):
+        if ch == 0x27:  # '
+            quoted = not quoted
+        elif ch == 0x3B and not quoted:  # ;
+            out.append(text[start:i + 1].strip())
+            start = i + 1
+    return out if not text[start:].strip() and not quoted else None
+
+
+def _unwrap(record: bytes) -> bytes:
+    """The record on one line: the writer's line breaks (and their indentation) outside strings removed."""
+    parts = record.split(b"'")
+    for k in range(0, len(parts), 2):  # even pieces are outside quotes
+        parts[k] = re.sub(rb"\s*\n\s*", b"", parts[k])
+    return b"'".join(parts)
+
+
+def _wrap(record: bytes, width: int = 78) -> bytes:
+    """Break a record after commas so that lines stay under ``width`` (continuation indented by 2)."""
+    if len(record) <= width:
+        return record
+    lines, line = [], b""
+    for piece in re.split(rb"(?<=,)", record):
+        if line and len(line) + len(piece) > width:
+            lines.append(line)
+            line = b"  "
+        line += piece
+    lines.append(line)
+    return b"\n".join(lines)
+
+
+def canonical_styles(step: bytes) -> bytes:
+    """``step`` with its colour section in a canonical order and numbering (see the module docstring).
+
+    The colour section is the tail of the DATA section from the first
+    MECHANICAL_DESIGN_GEOMETRIC_PRESENTATION_REPRESENTATION on; its entities
+    refer to each other and to earlier entities only. The writer shares a
+    COLOUR_RGB between blocks or not depending on the order it met them, so
+    equal colours are first merged into one entity. The graph's roots are sorted by their expanded text (references into the
+    section replaced by the referred entity's text, so no number matters) and
+    numbered depth first from the section's first number, children in the
+    order they are referenced. Anything unexpected (no colour section, a
+    different layout) returns ``step`` unchanged.
+    """
+    first = step.find(_MDGPR)
+    if first < 0:
+        return step
+    start = step.rfind(b"\n#", 0, first) + 1
+    end = step.find(b"ENDSEC;", start)
+    records = _records(step[start:end])
+    if not records:
+        return step
+    body: dict[int, bytes] = {}
+    for r in records:
+        m = re.match(rb"#(\d+)\s*=\s*", r)
+        if m is None:
+            return step
+        body[int(m.group(1))] = _unwrap(r[m.end():])
+    lo, hi = min(body), max(body)
+    if list(body) != list(range(lo, hi + 1)) or not body[lo].startswith(_MDGPR):
+        return step
+
+    # equal colours -> one entity (the first), references redirected
+    alias: dict[int, int] = {}
+    seen: dict[bytes, int] = {}
+    for n, b in body.items():
+        if b.startswith((b"COLOUR_RGB(", b"DRAUGHTING_PRE_DEFINED_COLOUR(")):
+            alias[n] = seen.setdefault(b, n)
+    refs = {n: [alias.get(int(x), int(x)) for x in _REF.findall(b) if lo <= int(x) <= hi]
+            for n, b in body.items() if alias.get(n, n) == n}
+    referrers: dict[int, int] = {n: 0 for n in refs}
+    for n, children in refs.items():
+        for c in children:
+            referrers[c] += 1
+
+    expanded: dict[int, bytes] = {}
+
+    def text(n: int) -> bytes:
+        if n not in expanded:
+            expanded[n] = _REF.sub(lambda m: b"(" + text(alias.get(int(m.group(1)), int(m.group(1)))) + b")"
+                                   if lo <= int(m.group(1)) <= hi else m.group(0), body[n])
+        return expanded[n]
+
+    order: dict[int, int] = {}
+
+    def visit(n: int) -> None:
+        if n in order:
+            return
+        order[n] = lo + len(order)
+        for c in refs[n]:
+            visit(c)
+
+    try:
+        for root in sorted((n for n, k in referrers.items() if k == 0), key=text):
+            visit(root)
+    except RecursionError:  # a reference cycle: not a colour section
+        return step
+    if len(order) != len(refs):
+        return step
+
+    def renumber(m: re.Match) -> bytes:
+        n = int(m.group(1))
+        return b"#%d" % order[alias.get(n, n)] if lo <= n <= hi else m.group(0)
+
+    out = [_wrap(b"#%d = " % new + _REF.sub(renumber, body[old])) for old, new in sorted(order.items(), key=lambda kv: kv[1])]
+    return step[:start] + b"\n".join(out) + b"\n" + step[end:]
 
 
 def export_part_step(part: Part, folder: Path) -> Path:

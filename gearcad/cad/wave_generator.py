@@ -12,7 +12,8 @@ Every bearing surface is a normal offset of that deformed neutral line
 outside is the flexspline bore, each race is ``race_thickness`` thick, the
 inner race's bore is the cam contour. Balls are not modelled. The hub is the
 cam plug with its bore; the three solids are returned as one compound at
-their mounted position, centred on the toothed rim.
+their mounted position, centred on the toothed rim, each a named and
+coloured child (``hub``, ``inner_race``, ``outer_race``: sub-assemblies in STEP).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import math
 from collections.abc import Callable
 
 import numpy as np
-from build123d import Compound
+from build123d import Color, Compound
 
 from gearcad.cad.part import Part
 from gearcad.cad.sketch import (Curve2D, approximate_points, circle_curve, closed_wire, curve_deviation, planar_face,
@@ -33,6 +34,8 @@ from gearcad.errors import GeometryError
 __all__ = ["build_wave_generator", "deformed_contour", "neutral_line"]
 
 COLOR = (0.25, 0.45, 0.75)
+# the cam/hub in the part colour, the bearing races in two steel greys
+CHILD_COLORS = {"hub": COLOR, "inner_race": (0.62, 0.64, 0.68), "outer_race": (0.52, 0.54, 0.58)}
 GRID = 4096  # samples of the closed contours
 PIECES = 8  # B-spline pieces per contour
 
@@ -108,8 +111,9 @@ def build_wave_generator(design: DriveDesign, w: Callable[[np.ndarray], np.ndarr
 
     outer, inner, hub = ring("outer_race_outside", "outer_race_bore"), ring("inner_race_outside", "cam"), \
         ring("cam", "hub_bore")
-    # one compound of three solids, one name and colour (per-child colours made the STEP order vary)
-    shape = Compound([hub, inner, outer])
+    for solid, name in ((hub, "hub"), (inner, "inner_race"), (outer, "outer_race")):
+        solid.label, solid.color = name, Color(*CHILD_COLORS[name])
+    shape = Compound(children=[hub, inner, outer])
     info = {"deformation": design.wave_generator.deformation, "w0_mm": w0, "neutral_radius_mm": r_m,
             "bearing_outer_diameter_mm": 2 * g.bearing_outer_radius, "bearing_section_mm": g.bearing_section,
             "race_thickness_mm": g.race_thickness, "width_mm": g.width, "hub_bore_diameter_mm": g.hub_bore_diameter,

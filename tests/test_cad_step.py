@@ -1,0 +1,66 @@
+"""CAD tier: canonical STEP colour sections (byte-identical assemblies whatever XCAF's hash order)."""
+
+from __future__ import annotations
+
+import pytest
+
+from gearcad.cad.export import canonical_styles
+
+pytestmark = pytest.mark.cad
+
+HEAD = b"""ISO-10303-21;
+HEADER;
+FILE_NAME('x','2000-01-01T00:00:00',(''),(''),'','','');
+ENDSEC;
+DATA;
+#1 = SHAPE_REPRESENTATION('',(#3),#2);
+#2 = GEOMETRIC_REPRESENTATION_CONTEXT(3);
+#3 = MANIFOLD_SOLID_BREP('a',#9);
+#4 = MANIFOLD_SOLID_BREP('b',#9);
+"""
+TAIL = b"ENDSEC;\nEND-ISO-10303-21;\n"
+
+
+def block(first: int, item: int, rgb: bytes, colour: int | None = None) -> list[bytes]:
+    """One colour block as OCC writes it (``colour``: re-use that COLOUR_RGB instead of a new one)."""
+    n = first
+    own = colour is None
+    c = n + 5 if own else colour
+    out = [b"#%d = MECHANICAL_DESIGN_GEOMETRIC_PRESENTATION_REPRESENTATION('',(\n    #%d),#2);" % (n, n + 1),
+           b"#%d = STYLED_ITEM('color',(#%d),#%d);" % (n + 1, n + 2, item),
+           b"#%d = PRESENTATION_STYLE_ASSIGNMENT((#%d));" % (n + 2, n + 3),
+           b"#%d = SURFACE_STYLE_USAGE(.BOTH.,#%d);" % (n + 3, n + 4),
+           b"#%d = FILL_AREA_STYLE_COLOUR('',#%d);" % (n + 4, c)]
+    if own:
+        out.append(b"#%d = COLOUR_RGB('',%s);" % (n + 5, rgb))
+    return out
+
+
+def test_block_order_and_colour_sharing_do_not_matter():
+    red, blue = b"1.,0.,0.", b"0.,0.,1."
+    # run 1: part a first; run 2: part b first and a's block re-uses b's colour entity (same colour)
+    one = HEAD + b"\n".join(block(5, 3, red) + block(11, 4, red)) + b"\n" + TAIL
+    two = HEAD + b"\n".join(block(5, 4, red) + block(11, 3, red, colour=10)) + b"\n" + TAIL
+    assert one != two
+    assert canonical_styles(one) == canonical_styles(two)
+    other = HEAD + b"\n".join(block(5, 3, red) + block(11, 4, blue)) + b"\n" + TAIL
+    assert canonical_styles(other) != canonical_styles(one)
+    assert canonical_styles(canonical_styles(one)) == canonical_styles(one)
+
+
+def test_references_stay_consistent():
+    import re
+
+    one = HEAD + b"\n".join(block(5, 4, b"1.,0.,0.") + block(11, 3, b"0.,1.,0.")) + b"\n" + TAIL
+    out = canonical_styles(one)
+    ids = [int(x) for x in re.findall(rb"^#(\d+) =", out, flags=re.M)]
+    assert ids == list(range(1, len(ids) + 1))
+    for ref in re.findall(rb"#(\d+)", out):
+        assert int(ref) in ids
+    # a's block (item #3) now comes first, each styled item still points at its own colour
+    styled = re.findall(rb"STYLED_ITEM\('color',\(#\d+\),#(\d+)\)", out)
+    assert styled == [b"3", b"4"]
+
+
+def test_files_without_colours_are_untouched():
+    assert canonical_styles(HEAD + TAIL) == HEAD + TAIL
