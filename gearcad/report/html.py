@@ -159,6 +159,7 @@ def write_html(report: dict[str, Any], folder: Path) -> Path:
                                    ("contact_fraction", "fraction of teeth in contact")]))
         parts.append(_img(folder, "plots/meshing_backlash.png", "backlash map"))
         parts.append(_img(folder, "plots/meshing_frame.png", "meshing frame"))
+        parts.append(_img(folder, "plots/full_gear.png", "full gear view"))
     inter = report.get("interference_3d")
     if inter:
         parts.append("<h2>3D interference of the assembled, deformed gear set</h2>")

@@ -92,3 +92,42 @@ def plot_meshing_frame(model: MeshingModel, res: SweepResult, folder: Path, inde
     ax.set_xlim(-half, half)
     ax.grid(True, alpha=0.3)
     return _save(fig, folder, "meshing_frame", formats)
+
+
+def plot_full_gear(model: MeshingModel, res: SweepResult, folder: Path, index: int = 0,
+                   formats: tuple[str, ...] = ("png", "svg")) -> list[Path]:
+    """The whole gear set at one wave-generator angle, true scale: every flexspline tooth posed by the
+    deformation model inside the rigid spline (green: in contact, red: interference), and a zoom on
+    both meshing zones."""
+    omega = float(res.omega[index])
+    phase = res.phase[index]
+    teeth = np.arange(len(phase))
+    P = tooth_poses(model.deformation, phase, np.full(len(teeth), omega), 0.0)
+    posed = rotate(P.apply(model.tooth_outline), -omega)
+    ring = model.rigid_outline
+    fig, axes = plt.subplots(1, 3, figsize=(16, 6), gridspec_kw={"width_ratios": [2, 1, 1]})
+    span = 4 * np.pi * model.rigid_pitch_radius / model.z_c
+    for ax_i, ax in enumerate(axes):
+        for k in range(model.z_c):
+            pts = rotate(ring, k * model.pitch_angle - omega)
+            if ax_i and abs(pts[:, 0]).min() > 2 * span:
+                continue
+            ax.plot(pts[:, 0], pts[:, 1], color="0.35", lw=0.6)
+        for j, pts in zip(teeth, posed):
+            if ax_i and abs(pts[:, 0]).min() > 2 * span:
+                continue
+            color = "tab:red" if res.interfering[index, j] else ("tab:green" if res.in_contact[index, j] else "tab:blue")
+            ax.plot(pts[:, 0], pts[:, 1], color=color, lw=0.8)
+        ax.set_aspect("equal")
+        ax.grid(True, alpha=0.3)
+    axes[0].set_title(f"whole drive at wave-generator angle {np.degrees(omega):.2f} deg (true scale)")
+    depth = model.r_root - model.r_tip
+    for ax, sign, name in ((axes[1], 1, "upper"), (axes[2], -1, "lower")):
+        ax.set_xlim(-span, span)
+        lo, hi = sorted((sign * (model.r_tip - 1.5 * depth), sign * (model.r_root + 0.5 * depth)))
+        ax.set_ylim(lo, hi)
+        ax.set_title(f"{name} meshing zone")
+    for ax in axes:
+        ax.set_xlabel("x (mm)")
+    axes[0].set_ylabel("y (mm)")
+    return _save(fig, folder, "full_gear", formats)

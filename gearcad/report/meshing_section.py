@@ -52,8 +52,9 @@ def meshing_analysis(ps: ProfileSet, plots: Path | None = None) -> dict[str, Any
         "vs_fitted": compare_profiles(kin, ps.rigid_fitted, radial_range=working),
     }
     if plots is not None:
-        from gearcad.report.meshing_plots import plot_backlash, plot_meshing_frame
+        from gearcad.report.meshing_plots import plot_backlash, plot_full_gear, plot_meshing_frame
 
         plot_backlash(sweeps, plots)
         plot_meshing_frame(model, sweeps["front"], plots)
+        plot_full_gear(model, sweeps["front"], plots)
     return rep
