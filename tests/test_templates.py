@@ -41,7 +41,7 @@ def test_source_template_reproduces_the_source_hob():
 @pytest.mark.cad
 @pytest.mark.parametrize("name", TEMPLATES)
 def test_template_builds_and_passes_every_check(name, tmp_path):
-    from gearcad.pipeline import run_build, verify_folder
+    from gearcad.pipeline import run_build
 
     design, meta = load_config(template_path(name))
     out = tmp_path / name
@@ -56,4 +56,4 @@ def test_template_builds_and_passes_every_check(name, tmp_path):
     if name == "printable":
         assert rep["inputs"]["flexspline"]["print_clearance"] > 0
         assert (out / "3mf" / "flexspline.3mf").stat().st_size > 0
-    verify_folder(out)
+    # (`gearcad check` re-verification of a build folder is tested in test_cad_build.py)
