@@ -64,3 +64,29 @@ def test_references_stay_consistent():
 
 def test_files_without_colours_are_untouched():
     assert canonical_styles(HEAD + TAIL) == HEAD + TAIL
+
+
+def test_export_drive_forked_equals_serial(tmp_path):
+    """STEP written by the forked children and STL meshed meanwhile: the same bytes as one after the other."""
+    import math
+
+    from gearcad.cad import build_drive
+    from gearcad.cad.export import export_drive
+    from gearcad.checks.mesh import check_mesh, load_mesh
+    from gearcad.cad.solids import volume
+    from gearcad.design import DriveDesign, DriveInputs
+    from gearcad.geometry.chain import compute_profiles
+
+    d = DriveDesign(drive=DriveInputs(module=0.5, flexspline_teeth=40, rigid_teeth=42))
+    parts = list(build_drive(compute_profiles(d)))
+    a = export_drive(parts, tmp_path / "a", 0.01, math.radians(11.5), parallel=True)
+    b = export_drive(parts, tmp_path / "b", 0.01, math.radians(11.5), parallel=False)
+    assert a == b
+    files = sorted(p.relative_to(tmp_path / "a") for p in (tmp_path / "a").rglob("*") if p.is_file())
+    assert [str(f) for f in files] == sorted(["step/assembly.step"] + [f"step/{p.name}.step" for p in parts]
+                                             + [f"stl/{p.name}.stl" for p in parts])
+    for f in files:
+        assert (tmp_path / "a" / f).read_bytes() == (tmp_path / "b" / f).read_bytes(), f
+    for p in parts:  # the two-pass mesh (Watson curved, Delabella planar) is closed and has the volume
+        check_mesh(p.name, load_mesh(tmp_path / "a" / "stl" / f"{p.name}.stl"), volume(p.shape),
+                   per_solid=p.expected_solids > 1)

@@ -12,7 +12,9 @@ Layout under the output folder::
   of a shape-keyed hash map, i.e. of memory addresses: files with several
   coloured components (the assembly) came out in a different order on every
   run. :func:`canonical_styles` sorts those blocks by their content and
-  renumbers them, so the same config gives byte-identical files.
+  renumbers them, and :func:`canonical_occurrence_ids` renumbers the
+  assembly-usage ids (a process-wide counter in OCC), so the same config
+  gives byte-identical files whatever was written before in the process.
 * STL (binary) and 3MF: one triangulation per part with an ABSOLUTE chord
   deviation ``export.stl_linear_tolerance`` and angular deviation
   ``export.stl_angular_tolerance`` (BRepMesh, after clearing any older mesh).
@@ -25,22 +27,35 @@ Layout under the output folder::
 from __future__ import annotations
 
 import io
+import os
 import re
+import sys
+import time
+import traceback
 import uuid
+import warnings
 from pathlib import Path
 
 import numpy as np
 from build123d import Shape, Unit, export_step
 from OCP.BRepMesh import BRepMesh_IncrementalMesh
+from OCP.BRep import BRep_Builder, BRep_Tool
+from OCP.BRepAdaptor import BRepAdaptor_Surface
 from OCP.BRepTools import BRepTools
+from OCP.GeomAbs import GeomAbs_Plane
+from OCP.TopAbs import TopAbs_FACE
+from OCP.TopExp import TopExp_Explorer
+from OCP.TopLoc import TopLoc_Location
+from OCP.TopoDS import TopoDS, TopoDS_Compound
+from OCP.IMeshTools import IMeshTools_MeshAlgoType, IMeshTools_Parameters
 from OCP.StlAPI import StlAPI_Writer
 
 from gearcad.cad.part import Part
 from gearcad.cad.sketch import Curve2D
 from gearcad.errors import GeometryError
 
-__all__ = ["STEP_TIMESTAMP", "canonical_styles", "export_part_step", "write_3mf", "write_dxf", "write_step",
-           "write_stl"]
+__all__ = ["STEP_TIMESTAMP", "canonical_occurrence_ids", "canonical_styles", "export_drive", "export_part_step",
+           "write_3mf", "write_dxf", "write_step", "write_stl"]
 
 STEP_TIMESTAMP = "2000-01-01T00:00:00"
 _UUID_NS = uuid.uuid5(uuid.NAMESPACE_URL, "https://github.com/gearcad")  # gearcad's namespace for 3MF UUIDs
@@ -52,7 +67,7 @@ def write_step(shape: Shape, path: Path) -> int:
     buf = io.BytesIO()
     if not export_step(shape, buf, unit=Unit.MM, write_pcurves=False, timestamp=STEP_TIMESTAMP):
         raise GeometryError(f"STEP export failed: {path}")
-    data = canonical_styles(buf.getvalue())
+    data = canonical_occurrence_ids(canonical_styles(buf.getvalue()))
     path.write_bytes(data)
     return len(data)
 
@@ -93,6 +108,20 @@ def _wrap(record: bytes, width: int = 78) -> bytes:
         line += piece
     lines.append(line)
     return b"\n".join(lines)
+
+
+_NAUO = re.compile(rb"NEXT_ASSEMBLY_USAGE_OCCURRENCE\('(\d+)'")
+
+
+def canonical_occurrence_ids(step: bytes) -> bytes:
+    """The ids of the NEXT_ASSEMBLY_USAGE_OCCURRENCEs numbered 1, 2, ... in file order.
+
+    OCC takes them from a counter that runs on over every STEP file the
+    process writes, so a part file's id depended on what was written before
+    it (and in which process). They only need to be unique within the file.
+    """
+    counter = iter(range(1, 1 << 30))
+    return _NAUO.sub(lambda m: b"NEXT_ASSEMBLY_USAGE_OCCURRENCE('%d'" % next(counter), step)
 
 
 def canonical_styles(step: bytes) -> bytes:
@@ -178,10 +207,119 @@ def export_part_step(part: Part, folder: Path) -> Path:
     return path
 
 
+def _write_steps(jobs: list[tuple[Shape, Path]]) -> None:
+    for shape, path in jobs:
+        tmp = path.with_name(path.name + ".part")
+        write_step(shape, tmp)
+        os.replace(tmp, path)
+
+
+def _fork(jobs: list[tuple[Shape, Path]]) -> int | None:
+    """Run ``jobs`` in a forked child (its pid), or None where fork is not available."""
+    if not hasattr(os, "fork"):
+        return None
+    pid = os.fork()
+    if pid == 0:  # child: write, then leave without running any of the parent's exit handlers
+        code = 1
+        try:
+            _write_steps(jobs)
+            code = 0
+        except BaseException:
+            traceback.print_exc()
+            sys.stderr.flush()
+        finally:
+            os._exit(code)
+    return pid
+
+
+def _join(pid: int, timeout: float) -> bool:
+    """Wait for a child; True if it exited cleanly (a hung child is killed after ``timeout`` s)."""
+    t_end = time.monotonic() + timeout
+    while True:
+        done, status = os.waitpid(pid, os.WNOHANG)
+        if done:
+            return os.waitstatus_to_exitcode(status) == 0
+        if time.monotonic() > t_end:
+            os.kill(pid, 9)
+            os.waitpid(pid, 0)
+            return False
+        time.sleep(0.01)
+
+
+def export_drive(parts: list[Part], folder: Path, linear: float, angular_rad: float, parallel: bool = True,
+                 timeout: float = 600.0) -> dict[str, int]:
+    """Every part's STEP, the assembly STEP and every part's STL under ``folder``; returns STL triangles per part.
+
+    OCC's STEP writer holds the GIL and is the slowest export (the assembly
+    writes every B-rep again), so with ``parallel`` the STEP files are written
+    by two forked children (no re-import, no serialisation: they inherit the
+    solids) while this process meshes the STLs: about half the wall time on
+    two cores. The children use no OCC thread pool; a child that fails or
+    hangs is reported and its files are written here instead. The files are
+    the same bytes either way (each STEP is written whole to ``*.part`` and
+    renamed).
+    """
+    from gearcad.cad.assembly import assembly
+
+    step = folder / "step"
+    step.mkdir(parents=True, exist_ok=True)
+    by_name = {p.name: p for p in parts}
+    # two balanced groups: the assembly (all four B-reps) | the four part files
+    groups = [[(assembly(list(parts)), step / "assembly.step")],
+              [(by_name[p.name].labelled(), step / f"{p.name}.step") for p in parts]]
+    pids = [_fork(g) if parallel else None for g in groups]
+    tris = {p.name: write_stl(p.shape, folder / "stl" / f"{p.name}.stl", linear, angular_rad) for p in parts}
+    for pid, group in zip(pids, groups):
+        if pid is None or not _join(pid, timeout):
+            if pid is not None:
+                warnings.warn(f"STEP writer child {pid} failed; writing {[p.name for _, p in group]} here")
+            _write_steps(group)
+    return tris
+
+
+def _compound(faces: list) -> TopoDS_Compound:
+    comp = TopoDS_Compound()
+    builder = BRep_Builder()
+    builder.MakeCompound(comp)
+    for f in faces:
+        builder.Add(comp, f)
+    return comp
+
+
 def mesh(shape: Shape, linear: float, angular_rad: float) -> None:
-    """(Re)triangulate ``shape`` with absolute deflections (an older, finer mesh would be kept otherwise)."""
+    """(Re)triangulate ``shape`` with absolute deflections (an older, finer mesh would be kept otherwise).
+
+    Two passes over the same shape: the curved faces with OCC's default
+    Delaunay (Watson), then the planar faces with Delabella. Watson took
+    1.3 s of 1.6 s for a 202-tooth ring on its two toothed planar faces
+    (thousands of boundary nodes), Delabella takes 0.1 s for them, but leaves
+    some narrow curved faces untriangulated. The second pass re-uses the
+    edge discretisation of the first (shared edges), so the mesh stays
+    watertight; the mesh checks (watertight, winding, volume, section) run on
+    every build.
+    """
     BRepTools.Clean_s(shape.wrapped)
-    BRepMesh_IncrementalMesh(shape.wrapped, linear, False, angular_rad, True)
+    faces = TopExp_Explorer(shape.wrapped, TopAbs_FACE)
+    planar, curved = [], []
+    while faces.More():
+        f = TopoDS.Face_s(faces.Current())
+        (planar if BRepAdaptor_Surface(f).GetType() == GeomAbs_Plane else curved).append(f)
+        faces.Next()
+    for group, algo in ((curved, IMeshTools_MeshAlgoType.IMeshTools_MeshAlgoType_Watson),
+                        (planar, IMeshTools_MeshAlgoType.IMeshTools_MeshAlgoType_Delabella)):
+        if not group:
+            continue
+        params = IMeshTools_Parameters()
+        params.MeshAlgo = algo
+        params.Deflection = linear
+        params.Angle = angular_rad
+        params.Relative = False
+        params.InParallel = False  # the other core is busy writing STEP meanwhile (export_drive)
+        if not BRepMesh_IncrementalMesh(_compound(group), params).IsDone():
+            raise GeometryError("meshing failed")
+    for f in planar + curved:
+        if BRep_Tool.Triangulation_s(f, TopLoc_Location()) is None:
+            raise GeometryError("meshing left a face without triangles")
 
 
 def write_stl(shape: Shape, path: Path, linear: float, angular_rad: float) -> int:
