@@ -72,8 +72,7 @@ class Job:
         import math
 
         from gearcad.cad import build_drive
-        from gearcad.cad.assembly import assembly
-        from gearcad.cad.export import export_part_step, write_3mf, write_dxf, write_step, write_stl
+        from gearcad.cad.export import export_drive, write_3mf, write_dxf
         from gearcad.checks.brep import check_brep
         from gearcad.checks.dxf import check_dxf, outline_length
         from gearcad.checks.mesh import check_mesh, load_mesh, read_3mf, section_check, solid_meshes
@@ -90,13 +89,11 @@ class Job:
         with self.stage("solids"):
             parts = build_drive(ps)
         report: dict[str, dict] = {}
-        with self.stage("export step"):
+        with self.stage("export step + stl"):
+            # STEP files in two forked writers while this process meshes the STLs (same bytes either way)
+            tris = export_drive(list(parts), folder, lin, ang)
             for part in parts:
-                export_part_step(part, folder)
-            write_step(assembly(list(parts)), folder / "step" / "assembly.step")
-        with self.stage("export stl"):
-            for part in parts:
-                report[part.name] = {"stl_triangles": write_stl(part.shape, folder / "stl" / f"{part.name}.stl", lin, ang)}
+                report[part.name] = {"stl_triangles": tris[part.name]}
         with self.stage("export 3mf+dxf"):
             meshes = {}
             dxf_counts = {}
