@@ -1,4 +1,4 @@
-"""Plots of the 2D meshing analysis (matplotlib, headless): the backlash map and a frame of the meshing."""
+"""Plots of the 2D meshing analysis (matplotlib, headless): backlash map, a frame of the meshing, the full gear."""
 
 from __future__ import annotations
 
@@ -13,20 +13,9 @@ import numpy as np  # noqa: E402
 from gearcad.geometry.curves import rotate  # noqa: E402
 from gearcad.geometry.kinematics import tooth_poses  # noqa: E402
 from gearcad.geometry.meshing import MeshingModel, SweepResult  # noqa: E402
+from gearcad.report.plots import save_figure as _save  # noqa: E402
 
-__all__ = ["plot_backlash", "plot_meshing_frame"]
-
-
-def _save(fig, folder: Path, stem: str, formats: tuple[str, ...]) -> list[Path]:
-    folder.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for ext in formats:
-        p = folder / f"{stem}.{ext}"
-        meta = {"Date": None} if ext == "svg" else {"Software": "gearcad"}
-        fig.savefig(p, dpi=130, bbox_inches="tight", metadata=meta)
-        paths.append(p)
-    plt.close(fig)
-    return paths
+__all__ = ["plot_backlash", "plot_full_gear", "plot_meshing_frame"]
 
 
 def plot_backlash(sweeps: dict[str, SweepResult], folder: Path, index: int = 0,

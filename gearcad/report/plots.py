@@ -18,7 +18,8 @@ __all__ = ["plot_profiles", "plot_fit_error"]
 _COLORS = {"tip_arc": "tab:red", "line": "tab:blue", "root_arc": "tab:green", "fillet": "tab:orange", "land": "0.4"}
 
 
-def _save(fig, folder: Path, stem: str, formats: tuple[str, ...]) -> list[Path]:
+def save_figure(fig, folder: Path, stem: str, formats: tuple[str, ...]) -> list[Path]:
+    """Save ``fig`` as ``folder/stem.<ext>`` for each format, with fixed metadata, and close it."""
     folder.mkdir(parents=True, exist_ok=True)
     paths = []
     for ext in formats:
@@ -83,7 +84,7 @@ def plot_profiles(ps: ProfileSet, folder: Path, formats: tuple[str, ...] = ("png
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
     fig.suptitle(f"gearcad profiles: m = {d.module} mm, z_f = {d.z_f}, z_c = {d.z_c}")
-    return _save(fig, folder, "profiles", formats)
+    return save_figure(fig, folder, "profiles", formats)
 
 
 def plot_fit_error(ps: ProfileSet, folder: Path, formats: tuple[str, ...] = ("png", "svg")) -> list[Path]:
@@ -98,4 +99,4 @@ def plot_fit_error(ps: ProfileSet, folder: Path, formats: tuple[str, ...] = ("pn
     ax.set_ylabel("deviation (µm), + into the space")
     ax.set_title(f"CTC fit error: RMS {ps.rigid_fit.rms * 1000:.3f} µm, max {ps.rigid_fit.max * 1000:.3f} µm")
     ax.grid(alpha=0.3)
-    return _save(fig, folder, "fit_error", formats)
+    return save_figure(fig, folder, "fit_error", formats)
