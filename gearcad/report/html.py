@@ -82,8 +82,15 @@ def _checks(report: dict[str, Any]) -> list[list[Any]]:
                      ("check", mesh.get("teeth_in_contact", 0) > 0)])
     inter = report.get("interference_3d")
     if inter and "interference" in inter:
-        rows.append(["3D: deformed flexspline ∩ rigid spline beyond the mesh threshold", max(inter.get("volume_mm3", [0])),
-                     ("check", not inter.get("interference"))])
+        rows.append(["3D: deformed flexspline ∩ rigid spline beyond the mesh threshold (mm³)",
+                     max(inter.get("volume_mm3", [0])), ("check", not any(inter["interference"]))])
+        if "contact" in inter:
+            rows.append(["3D: contact with the rigid spline at every angle (0.01 m dilation)", sum(inter["contact"]),
+                         ("check", all(inter["contact"]))])
+    if inter and "wave_generator_interference" in inter:
+        rows.append(["3D: wave generator ∩ coned flexspline bore (mm³; known model limitation, see README)",
+                     max(inter.get("wave_generator_volume_mm3", [0])),
+                     ("check", not any(inter["wave_generator_interference"]))])
     teeth = {"flexspline": report.get("drive", {}).get("flexspline_teeth"),
              "rigid_spline": report.get("drive", {}).get("rigid_teeth"),
              "pinion_cutter": report.get("cutter", {}).get("teeth")}
