@@ -106,6 +106,8 @@ def build(config: Path, out: Path | None, force: bool, quiet: bool, strict: bool
     warnings = job.design_warnings()
     for w in warnings:
         click.echo(f"gearcad: warning: {w}", err=True)
+    for n in job.model_notes():
+        click.echo(f"gearcad: note: {n}", err=True)
     if not quiet:
         parts = job.report["parts"]
         vols = ", ".join(f"{k} {v['volume_mm3'] / 1000:.1f} cm3" for k, v in parts.items())

@@ -197,12 +197,17 @@ class Job:
             for ang, bad, vol in zip(inter["angles_deg"], inter["interference"], inter["volume_mm3"]):
                 if bad:
                     out.append(f"3D: deformed flexspline overlaps the rigid spline by {vol:.3e} mm^3 at {ang:.3f} deg")
-            wg = inter.get("wave_generator_volume_mm3") or []
-            if any(inter.get("wave_generator_interference") or []):
-                out.append(f"3D: the wave generator (a prism at the full w0) overlaps the coned flexspline bore by "
-                           f"{max(wg):.3g} mm^3 (analytic coning wedge {inter.get('wave_generator_coning_wedge_mm3', 0):.3g}"
-                           " mm^3): a known limitation of the wave-generator model, see README")
         return out
+
+    def model_notes(self) -> list[str]:
+        """Known limitations that show in this build's figures (not counted as design interference)."""
+        inter = self.report.get("interference_3d") or {}
+        wg = inter.get("wave_generator_volume_mm3") or []
+        if any(inter.get("wave_generator_interference") or []):
+            return [f"3D: the wave generator (a prism at the full w0) overlaps the coned flexspline bore by "
+                    f"{max(wg):.3g} mm^3 (analytic coning wedge {inter.get('wave_generator_coning_wedge_mm3', 0):.3g} "
+                    "mm^3): a known limitation of the wave-generator model, see README"]
+        return []
 
     def finish(self, folder: Path) -> None:
         files = {str(p.relative_to(folder)) for p in folder.rglob("*") if p.is_file()}
