@@ -8,11 +8,10 @@ the running drive.
 from __future__ import annotations
 
 from gearcad.cad.part import Part
-from gearcad.cad.sketch import circle_curve, closed_wire, planar_face, sketch_profile, toothed_wire
+from gearcad.cad.sketch import clearance_profile, circle_curve, closed_wire, planar_face, sketch_profile, toothed_wire
 from gearcad.cad.solids import extrude
 from gearcad.design import DriveDesign
-from gearcad.errors import DesignError
-from gearcad.geometry.curves import Profile, offset_profile
+from gearcad.geometry.curves import Profile
 
 __all__ = ["build_cutter"]
 
@@ -22,10 +21,7 @@ COLOR = (0.85, 0.72, 0.25)
 def build_cutter(design: DriveDesign, profile: Profile) -> Part:
     """The shaper cutter solid from its tooth profile (one tooth centred on +y)."""
     dims = design.dimensions.cutter
-    try:
-        prof = offset_profile(profile, -dims.print_clearance)
-    except ValueError as exc:
-        raise DesignError("cutter.print_clearance", str(exc)) from None
+    prof = clearance_profile(profile, dims.print_clearance, "cutter.print_clearance")
     sk = sketch_profile(prof, design.cutter_teeth, design.export.sketch_tolerance * design.module)
     bore = circle_curve(dims.bore_diameter / 2, label="bore")
     z0 = design.dimensions.flexspline.length + 0.2 * design.flexspline_pitch_radius

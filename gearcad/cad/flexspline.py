@@ -31,13 +31,12 @@ from OCP.gp import gp_Vec
 from build123d import Axis, Face, Location, Solid, Wire
 
 from gearcad.cad.part import Part
-from gearcad.cad.sketch import circle_curve, closed_wire, planar_face, sketch_profile, toothed_wire
+from gearcad.cad.sketch import clearance_profile, circle_curve, closed_wire, planar_face, sketch_profile, toothed_wire
 from gearcad.cad.solids import cut_all, extrude, hole_circles, volume
 from gearcad.errors import GeometryError
 from gearcad.design import DriveDesign
 from gearcad.dimensions import FlexsplineDims
-from gearcad.errors import DesignError
-from gearcad.geometry.curves import Profile, offset_profile
+from gearcad.geometry.curves import Profile
 
 __all__ = ["build_flexspline"]
 
@@ -204,10 +203,7 @@ def build_flexspline(design: DriveDesign, profile: Profile) -> Part:
     """The flexspline solid from its tooth profile (one tooth centred on +y)."""
     dims = design.dimensions.flexspline
     d = 2 * design.flexspline_pitch_radius
-    try:
-        prof = offset_profile(profile, -dims.print_clearance)
-    except ValueError as exc:
-        raise DesignError("flexspline.print_clearance", str(exc)) from None
+    prof = clearance_profile(profile, dims.print_clearance, "flexspline.print_clearance")
     tol = design.export.sketch_tolerance * design.module
     sk = sketch_profile(prof, design.z_f, tol)
     bore = circle_curve(dims.rim_bore_radius, label="bore")

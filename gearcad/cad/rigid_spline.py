@@ -8,12 +8,10 @@ centred axially on the flexspline's toothed rim.
 from __future__ import annotations
 
 from gearcad.cad.part import Part
-from gearcad.cad.sketch import circle_curve, closed_wire, planar_face, sketch_profile, toothed_wire
+from gearcad.cad.sketch import clearance_profile, circle_curve, closed_wire, planar_face, sketch_profile, toothed_wire
 from gearcad.cad.solids import extrude, hole_circles
 from gearcad.design import DriveDesign
-from gearcad.errors import DesignError
 from gearcad.geometry.chain import ProfileSet
-from gearcad.geometry.curves import offset_profile
 
 __all__ = ["build_rigid_spline"]
 
@@ -25,10 +23,7 @@ def build_rigid_spline(design: DriveDesign, ps: ProfileSet) -> Part:
     dims = design.dimensions.rigid
     flex = design.dimensions.flexspline
     profile = ps.rigid_fitted if dims.profile == "fitted" else ps.rigid_theoretical
-    try:
-        prof = offset_profile(profile, -dims.print_clearance)
-    except ValueError as exc:
-        raise DesignError("rigid.print_clearance", str(exc)) from None
+    prof = clearance_profile(profile, dims.print_clearance, "rigid.print_clearance")
     sk = sketch_profile(prof, design.z_c, design.export.sketch_tolerance * design.module)
     outer = circle_curve(dims.outer_diameter / 2, label="outer")
     holes = [circle_curve(r, (x, y), label="bolt_hole")

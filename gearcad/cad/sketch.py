@@ -431,3 +431,18 @@ def toothed_wire(sketch: ToothSketch) -> Wire:
         for e in edges:
             mk.Add(TopoDS.Edge_s(BRepBuilderAPI_Transform(e, tr, True).Shape()))
     return _finish(mk, f"{sketch.profile.name} ({sketch.teeth} teeth)")
+
+
+def clearance_profile(profile, clearance: float, key: str):
+    """``profile`` moved ``clearance`` (mm) into the material along its normals (printing clearance).
+
+    Raises:
+        DesignError: naming ``key`` when the offset cannot be made (e.g. larger than a fillet radius).
+    """
+    from gearcad.errors import DesignError
+    from gearcad.geometry.curves import offset_profile
+
+    try:
+        return offset_profile(profile, -clearance)
+    except ValueError as exc:
+        raise DesignError(key, str(exc)) from None
