@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from gearcad.cad.export import canonical_styles
+from gearcad.cad.export import canonical_occurrence_ids, canonical_styles
 
 pytestmark = pytest.mark.cad
 
@@ -64,6 +64,19 @@ def test_references_stay_consistent():
 
 def test_files_without_colours_are_untouched():
     assert canonical_styles(HEAD + TAIL) == HEAD + TAIL
+
+
+def test_occurrence_ids_do_not_depend_on_the_writer_counter():
+    """OCC's ids run on over the process; a long id also moved the writer's line break."""
+    short = (b"#7 = NEXT_ASSEMBLY_USAGE_OCCURRENCE('12','pinion_cutter','',#5,#27,$);\n"
+             b"#8 = NEXT_ASSEMBLY_USAGE_OCCURRENCE('13','hub','',#5,#28,$);\n")
+    long = (b"#7 = NEXT_ASSEMBLY_USAGE_OCCURRENCE('123456789','pinion_cutter','',#5,#27,$\n  );\n"
+            b"#8 = NEXT_ASSEMBLY_USAGE_OCCURRENCE('123456790','hub','',\n  #5,#28,$);\n")
+    out = canonical_occurrence_ids(short)
+    assert out == canonical_occurrence_ids(long)
+    assert out == (b"#7 = NEXT_ASSEMBLY_USAGE_OCCURRENCE('1','pinion_cutter','',#5,#27,$);\n"
+                   b"#8 = NEXT_ASSEMBLY_USAGE_OCCURRENCE('2','hub','',#5,#28,$);\n")
+    assert canonical_occurrence_ids(out) == out
 
 
 def test_export_drive_forked_equals_serial(tmp_path):

@@ -110,7 +110,8 @@ def _wrap(record: bytes, width: int = 78) -> bytes:
     return b"\n".join(lines)
 
 
-_NAUO = re.compile(rb"NEXT_ASSEMBLY_USAGE_OCCURRENCE\('(\d+)'")
+# one NEXT_ASSEMBLY_USAGE_OCCURRENCE record: its id, then anything up to the ';' that ends it outside quotes
+_NAUO = re.compile(rb"(#\d+ = )NEXT_ASSEMBLY_USAGE_OCCURRENCE\('\d+'((?:[^';]|'[^']*')*);")
 
 
 def canonical_occurrence_ids(step: bytes) -> bytes:
@@ -118,10 +119,17 @@ def canonical_occurrence_ids(step: bytes) -> bytes:
 
     OCC takes them from a counter that runs on over every STEP file the
     process writes, so a part file's id depended on what was written before
-    it (and in which process). They only need to be unique within the file.
+    it (and in which process), and so did where the writer broke the record's
+    line. They only need to be unique within the file; each record is
+    renumbered and re-wrapped.
     """
     counter = iter(range(1, 1 << 30))
-    return _NAUO.sub(lambda m: b"NEXT_ASSEMBLY_USAGE_OCCURRENCE('%d'" % next(counter), step)
+
+    def renumber(m: re.Match) -> bytes:
+        record = m.group(1) + b"NEXT_ASSEMBLY_USAGE_OCCURRENCE('%d'" % next(counter) + m.group(2) + b";"
+        return _wrap(_unwrap(record))
+
+    return _NAUO.sub(renumber, step)
 
 
 def canonical_styles(step: bytes) -> bytes:
