@@ -86,13 +86,14 @@ def profiles(config: Path, out: Path | None, force: bool, quiet: bool) -> None:
 @click.option("--out", "out", type=click.Path(file_okay=False, path_type=Path), help="output folder [outputs/<name>]")
 @click.option("--force", is_flag=True, help="replace an output folder that holds other content")
 @click.option("--quiet", "-q", is_flag=True, help="no progress messages")
-@click.option("--strict", is_flag=True, help="exit 1 when the meshing analysis or the 3D check finds interference")
+@click.option("--strict", is_flag=True,
+              help="exit 1 when the meshing analysis or the 3D check finds interference or no contact")
 def build(config: Path, out: Path | None, force: bool, quiet: bool, strict: bool) -> None:
     """Profiles, meshing analysis, solids, STEP/STL/3MF/DXF exports and their checks.
 
-    Interference of the deformed flexspline with the rigid spline is a design verdict: the
-    folder is written, the amounts are reported (stderr, report.json, report.html), and
-    --strict turns it into exit code 1.
+    Interference or missing contact of the deformed flexspline with the rigid spline or the
+    wave generator is a design verdict: the folder is written, the amounts are reported
+    (stderr, report.json, report.html), and --strict turns it into exit code 1.
     """
     from gearcad.config import load_config
     from gearcad.pipeline import run_build
@@ -106,12 +107,10 @@ def build(config: Path, out: Path | None, force: bool, quiet: bool, strict: bool
     warnings = job.design_warnings()
     for w in warnings:
         click.echo(f"gearcad: warning: {w}", err=True)
-    for n in job.model_notes():
-        click.echo(f"gearcad: note: {n}", err=True)
     if not quiet:
         parts = job.report["parts"]
         vols = ", ".join(f"{k} {v['volume_mm3'] / 1000:.1f} cm3" for k, v in parts.items())
-        verdict = "INTERFERENCE, see report" if warnings else "no interference"
+        verdict = "see the warnings above" if warnings else "no interference, in contact"
         click.echo(f"wrote {target}  ({vols}; all part checks passed; {verdict})")
     if warnings and strict:
         sys.exit(EXIT_FAILURE)

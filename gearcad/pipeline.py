@@ -184,7 +184,7 @@ class Job:
                                  "sketch_tolerance_mm": ex.sketch_tolerance * self.design.module}
 
     def design_warnings(self) -> list[str]:
-        """Interference found by the 2D meshing analysis or the 3D check, with the amounts."""
+        """Interference (with the amounts) or missing contact found by the 2D meshing analysis or the 3D check."""
         out = []
         mesh = self.report.get("meshing")
         if mesh and mesh.get("interference"):
@@ -192,22 +192,23 @@ class Job:
             out.append(f"2D meshing: interference {mesh['max_interference_mm2']:.3e} mm^2 (backlash "
                        f"{w.get('backlash_mm', float('nan')) * 1000:.2f} um) in the {w.get('section', '?')} section, "
                        f"{w.get('from_major_axis_deg', float('nan')):.1f} deg from the major axis")
+        if mesh and mesh.get("teeth_in_contact") == 0:
+            out.append("2D meshing: at some wave-generator angle no tooth is in contact within "
+                       f"{self.design.meshing.contact_tolerance * self.design.module:.4f} mm")
         inter = self.report.get("interference_3d")
         if inter:
-            for ang, bad, vol in zip(inter["angles_deg"], inter["interference"], inter["volume_mm3"]):
-                if bad:
-                    out.append(f"3D: deformed flexspline overlaps the rigid spline by {vol:.3e} mm^3 at {ang:.3f} deg")
+            for i, ang in enumerate(inter["angles_deg"]):
+                if inter["interference"][i]:
+                    out.append(f"3D: deformed flexspline overlaps the rigid spline by {inter['volume_mm3'][i]:.3e} "
+                               f"mm^3 at {ang:.3f} deg")
+                elif not inter["contact"][i]:
+                    out.append(f"3D: the deformed flexspline does not reach the rigid spline at {ang:.3f} deg")
+                if inter["wave_generator_interference"][i]:
+                    out.append(f"3D: the wave generator overlaps the deformed flexspline bore by "
+                               f"{inter['wave_generator_volume_mm3'][i]:.3e} mm^3 at {ang:.3f} deg")
+                elif not inter["wave_generator_contact"][i]:
+                    out.append(f"3D: the wave generator does not fill the deformed flexspline bore at {ang:.3f} deg")
         return out
-
-    def model_notes(self) -> list[str]:
-        """Known limitations that show in this build's figures (not counted as design interference)."""
-        inter = self.report.get("interference_3d") or {}
-        wg = inter.get("wave_generator_volume_mm3") or []
-        if any(inter.get("wave_generator_interference") or []):
-            return [f"3D: the wave generator (a prism at the full w0) overlaps the coned flexspline bore by "
-                    f"{max(wg):.3g} mm^3 (analytic coning wedge {inter.get('wave_generator_coning_wedge_mm3', 0):.3g} "
-                    "mm^3): a known limitation of the wave-generator model, see README"]
-        return []
 
     def finish(self, folder: Path) -> None:
         files = {str(p.relative_to(folder)) for p in folder.rglob("*") if p.is_file()}

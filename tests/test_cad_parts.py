@@ -74,12 +74,58 @@ def test_flexspline_volume_is_rim_plus_revolved_cup(small):
 def test_wave_generator_deforms_the_bore(small):
     d, ps, parts = small
     g = d.dimensions.wave_generator
+    f = d.dimensions.flexspline
     info = parts.wave_generator.info
     cam = g.bearing_outer_radius - g.bearing_section
-    # major/minor axes of the cam follow w0 cos 2 phi (normal offsets of the deformed neutral line)
-    assert info["cam_major_axis_mm"] == pytest.approx(2 * (cam + d.w0), abs=2e-3)
-    assert info["cam_minor_axis_mm"] == pytest.approx(2 * (cam - d.w0), abs=2e-3)
+    z0, z1 = info["z_range_mm"]
+    s_ball, s_rear, s_front = (z / f.length for z in (0.5 * (z0 + z1), z0, z1))
+    assert info["deformation_scale"] == pytest.approx({"rear": s_rear, "ball_plane": s_ball, "front": s_front})
+    # the cam pushes the balls in the ball plane: its axes follow s_b w0 cos 2 phi (normal offsets, mu = 0 there)
+    assert info["cam_major_axis_mm"] == pytest.approx(2 * (cam + s_ball * d.w0), abs=1e-9)
+    assert info["cam_minor_axis_mm"] == pytest.approx(2 * (cam - s_ball * d.w0), abs=1e-9)
+    # the outer race cones with the cup: the bore's axes at the rear and front faces
+    r_b = g.bearing_outer_radius
+    for end, s in (("rear", s_rear), ("front", s_front)):
+        assert info["outer_race_major_axis_mm"][end] == pytest.approx(2 * (r_b + s * d.w0), abs=1e-9)
+        assert info["outer_race_minor_axis_mm"][end] == pytest.approx(2 * (r_b - s * d.w0), abs=1e-9)
     assert parts.wave_generator.expected_solids == 3
+
+
+@pytest.mark.parametrize("model", ["cosine", "elliptical"])
+def test_wave_generator_volumes_keep_the_section_areas(small, model):
+    """Steiner: the offset at distance a of a closed convex curve (length P, area A) encloses A + P a + pi a^2.
+
+    The neutral line keeps its length 2 pi r_m, so each race (a band of offsets) keeps its undeformed annulus
+    area, coned or not (to the first-order inextensibility of the cosine model: P is measured); the hub is the
+    cam (offset of the ball-plane neutral line) minus its bore.
+    """
+    from gearcad.cad.solids import is_valid, volume
+    from gearcad.cad.wave_generator import build_wave_generator
+    from gearcad.geometry.kinematics import deformation_for_design
+
+    d, _, _ = small
+    g = d.dimensions.wave_generator
+    wg = build_wave_generator(d, deformation_for_design(d, model))
+    r_o, t, h = g.bearing_outer_radius, g.race_thickness, g.bearing_section
+    dm = deformation_for_design(d, model)
+    phi = np.linspace(0, 2 * np.pi, 20000, endpoint=False)
+    lines = {k: dm.scaled(v).state(phi).points for k, v in wg.info["deformation_scale"].items()}
+
+    def length(p):
+        return float(np.sum(np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1)))
+
+    def band(p, a, b):  # area between the offsets a < b of the closed curve p
+        return length(p) * (b - a) + math.pi * (b**2 - a**2)
+
+    s_o, s_c = r_o - dm.r_m, r_o - h - dm.r_m  # offsets of the bore and the cam from the neutral line
+    ends = [lines["rear"], lines["ball_plane"], lines["front"]]
+    area = {"outer_race": sum(w * band(p, s_o - t, s_o) for w, p in zip((1 / 6, 4 / 6, 1 / 6), ends)),
+            "inner_race": band(lines["ball_plane"], s_c, s_c + t),
+            "hub": shoelace(lines["ball_plane"]) + length(lines["ball_plane"]) * s_c + math.pi * s_c**2
+            - math.pi * (g.hub_bore_diameter / 2) ** 2}
+    for child in wg.shape.children:
+        assert is_valid(child)
+        assert volume(child) == pytest.approx(area[child.label] * g.width, rel=1e-5), child.label
 
 
 def test_print_clearance_volume_change():

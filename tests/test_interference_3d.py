@@ -107,26 +107,34 @@ def test_default_design_no_interference_and_contact(default_drive, default_resul
     assert r["mesh"]["z_interpolation_error_mm"] < 1e-5
 
 
-def test_wave_generator_coning_wedge(default_drive, default_result):
-    """The as-built (prismatic, uniform w0) wave generator against the coned bore: the analytic wedge."""
+def test_wave_generator_fills_the_coned_bore(default_drive, default_result):
+    """The coned outer race and the rim bore moved by the field are one surface: no overlap, contact all round."""
     d, _, parts = default_drive
     f = d.dimensions.flexspline
     r = default_result
-    # first order: overlap depth (1 - z/L) w0 max(cos 2 phi, 0) over the bore, where the WG spans the face
+    area = 2 * math.pi * f.rim_bore_radius * parts.wave_generator.info["width_mm"]
+    for i in range(3):
+        assert not r["wave_generator_interference"][i] and r["wave_generator_contact"][i]
+        # dilating the rim by t overlaps the whole bore: t * area (the race touches everywhere, rear to front)
+        assert r["wave_generator_contact_volume_mm3"][i] == pytest.approx(
+            r["wave_generator_contact_tolerance_mm"] * area, rel=0.005)
+    assert r["mesh"]["deviation_depth_mm"]["wave_generator"] < 5e-5
+
+
+def test_prismatic_wave_generator_is_flagged_with_the_coning_wedge(default_drive):
+    """Control: a wave generator at the full w0 over its width (no coning) in the coned cup overlaps by the wedge."""
+    d, _, parts = default_drive
+    f = d.dimensions.flexspline
+    prismatic = DriveParts(parts.flexspline, parts.rigid_spline, None, build_wave_generator(d, coning=False))
+    r = interference_3d(d, prismatic, angles_deg=[0.0, 7.0], min_gap=False)
+    # first order: overlap depth (1 - z/L) w0 max(cos 2 phi, 0) over the bore, the WG spanning the face width
     wedge = f.rim_bore_radius * d.w0 * 2.0 * f.face_width**2 / (2.0 * f.length)
-    assert r["wave_generator_coning_wedge_mm3"] == pytest.approx(wedge, rel=1e-6)
-    for v, thr in zip(r["wave_generator_volume_mm3"], r["wave_generator_threshold_mm3"]):
-        assert v == pytest.approx(wedge, rel=0.03)
-        assert v > 100 * thr
-    assert all(r["wave_generator_interference"])
-    # against the bore deformed uniformly (the state the WG was built for): touching, no interference
-    u = interference_3d(d, parts, angles_deg=[0.0, 7.0], field=field_for_design(d).without_coning(), min_gap=False)
     for i in range(2):
-        assert not u["wave_generator_interference"][i] and u["wave_generator_contact"][i]
-        area = 2 * math.pi * f.rim_bore_radius * parts.wave_generator.info["width_mm"]
-        # dilating the rim by t overlaps the whole fitted bore: ~ t * area
-        assert u["wave_generator_contact_volume_mm3"][i] == pytest.approx(
-            u["wave_generator_contact_tolerance_mm"] * area, rel=0.05)
+        assert r["wave_generator_volume_mm3"][i] == pytest.approx(wedge, rel=0.03)
+        assert r["wave_generator_volume_mm3"][i] > 100 * r["wave_generator_threshold_mm3"][i]
+    assert all(r["wave_generator_interference"])
+    with pytest.raises(Exception, match="wave generator with the flexspline bore"):
+        check_interference_3d(r)
 
 
 def test_pulled_apart_no_contact(small_drive):

@@ -35,11 +35,9 @@ def build_drive(ps: ProfileSet, deformation=None) -> DriveParts:
 
     Args:
         ps: the 2D chain (``compute_profiles(design)``).
-        deformation: optional ``w(phi)`` callable for the wave generator; default the design's
-            ``wave_generator.deformation`` model (:mod:`gearcad.geometry.kinematics`).
+        deformation: optional :class:`~gearcad.geometry.kinematics.Deformation` for the wave generator;
+            default the design's ``wave_generator.deformation`` model.
     """
-    from gearcad.geometry.kinematics import deformation_for_design
-
     from gearcad.cad.cutter import build_cutter
     from gearcad.cad.flexspline import build_flexspline
     from gearcad.cad.rigid_spline import build_rigid_spline
@@ -50,15 +48,5 @@ def build_drive(ps: ProfileSet, deformation=None) -> DriveParts:
         flexspline=build_flexspline(d, ps.flexspline),
         rigid_spline=build_rigid_spline(d, ps),
         pinion_cutter=build_cutter(d, ps.cutter),
-        wave_generator=(build_wave_generator(d, deformation) if deformation is not None
-                        else _wave_generator_from_model(d, deformation_for_design(d, d.wave_generator.deformation))),
+        wave_generator=build_wave_generator(d, deformation),
     )
-
-
-def _wave_generator_from_model(design, model) -> Part:
-    """The wave generator whose neutral line is ``model``'s (radial and tangential displacement)."""
-    from gearcad.cad.wave_generator import build_wave_generator
-
-    if model.name == "cosine":
-        return build_wave_generator(design)  # the closed form
-    return build_wave_generator(design, lambda phi: model.state(phi).w, lambda phi: model.state(phi).v)

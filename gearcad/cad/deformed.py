@@ -30,16 +30,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from build123d import Axis, Face, Location, Solid, Wire
-from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeSolid, BRepBuilderAPI_MakeWire, BRepBuilderAPI_Sewing
-from OCP.BRepLib import BRepLib
-from OCP.BRepOffsetAPI import BRepOffsetAPI_ThruSections
-from OCP.TopAbs import TopAbs_SHELL
-from OCP.TopoDS import TopoDS
+from build123d import Axis
 
 from gearcad.cad.part import Part
 from gearcad.cad.sketch import Curve2D, approximate_points, dense_polyline_distance
-from gearcad.cad.solids import count_solids, is_valid, volume
+from gearcad.cad.solids import count_solids, is_valid, ruled_ring, volume
 from gearcad.errors import GeometryError
 
 __all__ = ["DeformedRim", "deformed_assembly", "deformed_rim", "write_deformed"]
@@ -134,43 +129,6 @@ def _deviation(c: Curve2D, reference: np.ndarray) -> float:
     return float(dense_polyline_distance(reference, on).max())
 
 
-def _wire(curves: list[Curve2D], z: float):
-    mk = BRepBuilderAPI_MakeWire()
-    for c in curves:
-        mk.Add(c.edge())
-    if not mk.IsDone():
-        raise GeometryError(f"deformed section wire failed (error {mk.Error()})")
-    return Wire(mk.Wire()).moved(Location((0.0, 0.0, z)))
-
-
-def _ruled_shell(rear: Wire, front: Wire, what: str):
-    op = BRepOffsetAPI_ThruSections(False, True, 1e-6)
-    op.AddWire(rear.wrapped)
-    op.AddWire(front.wrapped)
-    op.CheckCompatibility(False)
-    op.Build()
-    if not op.IsDone():
-        raise GeometryError(f"{what}: ruled loft failed")
-    return op.Shape()
-
-
-def _rim_solid(o0: list[Curve2D], b0: list[Curve2D], o1: list[Curve2D], b1: list[Curve2D], z0: float,
-               z1: float) -> Solid:
-    """Ruled outline and bore between the sections, planar caps, sewn into one closed solid (no boolean)."""
-    wo0, wo1, wb0, wb1 = _wire(o0, z0), _wire(o1, z1), _wire(b0, z0), _wire(b1, z1)
-    sew = BRepBuilderAPI_Sewing(1e-6)
-    for sh in (_ruled_shell(wo0, wo1, "deformed rim outline"), _ruled_shell(wb0, wb1, "deformed rim bore"),
-               Face(wo0, [wb0]).wrapped, Face(wo1, [wb1]).wrapped):
-        sew.Add(sh)
-    sew.Perform()
-    shell = sew.SewedShape()
-    if shell.ShapeType() != TopAbs_SHELL:
-        raise GeometryError(f"deformed rim: sewing gave {shell.ShapeType()}, not one shell")
-    solid = BRepBuilderAPI_MakeSolid(TopoDS.Shell_s(shell)).Solid()
-    BRepLib.OrientClosedSolid_s(solid)
-    return Solid(solid)
-
-
 def _polygon_area(p: np.ndarray) -> float:
     x, y = p[:, 0], p[:, 1]
     return 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
@@ -186,7 +144,7 @@ def deformed_rim(design, flexspline: Part, omega: float = 0.0, field=None) -> Pa
     """
     rim = DeformedRim(design, flexspline, field, omega)
     (o0, b0, d0), (o1, b1, d1) = rim.curves(rim.z0), rim.curves(rim.z1)
-    solid = _rim_solid(o0, b0, o1, b1, rim.z0, rim.z1)
+    solid = ruled_ring(o0, b0, o1, b1, rim.z0, rim.z1, "deformed rim")
     b = rim.z1 - rim.z0
     (po0, pb0), (po1, pb1) = ((rim._move(rim.reference, z), rim._move(rim.bore, z)) for z in (rim.z0, rim.z1))
     a0 = _polygon_area(po0) - _polygon_area(pb0)

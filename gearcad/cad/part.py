@@ -29,6 +29,8 @@ class Part:
         outline: closed planar loops of the part's main section (for DXF), each a list of chained curves.
         sketch_deviation: largest distance of the sketch curves from their profile (mm).
         info: resolved dimensions and derived figures for the report.
+        ruled_sections: for a solid that is not a prism (the wave generator's coned outer race): its
+            rear and front sections ``(z, loops)``, ruled between them curve by curve.
     """
 
     name: str
@@ -40,6 +42,7 @@ class Part:
     outline: list[list[Curve2D]]
     sketch_deviation: float
     info: dict[str, Any] = field(default_factory=dict)
+    ruled_sections: list[tuple[float, list[list[Curve2D]]]] = field(default_factory=list)
 
     def labelled(self) -> Shape:
         """The shape with its label and colour set (as written to STEP)."""

@@ -1,15 +1,19 @@
-"""Kernel helpers shared by the part builders: extrusion, glue fusion, validity and volume."""
+"""Kernel helpers shared by the part builders: extrusion, ruled rings, cuts, validity and volume."""
 
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
-from OCP.BOPAlgo import BOPAlgo_GlueEnum
-from OCP.BRepAlgoAPI import BRepAlgoAPI_Cut, BRepAlgoAPI_Fuse
+from OCP.BRepAlgoAPI import BRepAlgoAPI_Cut
+from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeSolid, BRepBuilderAPI_MakeWire, BRepBuilderAPI_Sewing
 from OCP.BRepCheck import BRepCheck_Analyzer
 from OCP.BRepGProp import BRepGProp
+from OCP.BRepLib import BRepLib
+from OCP.BRepOffsetAPI import BRepOffsetAPI_ThruSections
 from OCP.GProp import GProp_GProps
-from OCP.TopAbs import TopAbs_SOLID
+from OCP.TopAbs import TopAbs_SHELL, TopAbs_SOLID
+from OCP.TopoDS import TopoDS
 from OCP.TopExp import TopExp_Explorer
 from OCP.TopTools import TopTools_ListOfShape
 
@@ -17,13 +21,59 @@ from build123d import Compound, Face, Location, Shape, Solid, Wire
 
 from gearcad.errors import GeometryError
 
-__all__ = ["circle_wire", "count_solids", "cut_all", "extrude", "glue_fuse", "hole_circles", "is_valid", "volume"]
+if TYPE_CHECKING:
+    from gearcad.cad.sketch import Curve2D
+
+__all__ = ["circle_wire", "count_solids", "cut_all", "extrude", "hole_circles", "is_valid", "ruled_ring", "volume"]
 
 
 def extrude(face: Face, z0: float, height: float) -> Solid:
     """``face`` (in the XY plane) extruded once from ``z = z0`` to ``z0 + height``."""
     solid = Solid.extrude(face, (0.0, 0.0, height))
     return solid.moved(Location((0.0, 0.0, z0))) if z0 else solid
+
+
+def _section_wire(curves: list[Curve2D], z: float, what: str) -> Wire:
+    mk = BRepBuilderAPI_MakeWire()
+    for c in curves:
+        mk.Add(c.edge())
+    if not mk.IsDone():
+        raise GeometryError(f"{what}: section wire failed (error {mk.Error()})")
+    return Wire(mk.Wire()).moved(Location((0.0, 0.0, z)))
+
+
+def _ruled_shell(rear: Wire, front: Wire, what: str):
+    op = BRepOffsetAPI_ThruSections(False, True, 1e-6)
+    op.AddWire(rear.wrapped)
+    op.AddWire(front.wrapped)
+    op.CheckCompatibility(False)
+    op.Build()
+    if not op.IsDone():
+        raise GeometryError(f"{what}: ruled loft failed")
+    return op.Shape()
+
+
+def ruled_ring(outer0: list[Curve2D], inner0: list[Curve2D], outer1: list[Curve2D], inner1: list[Curve2D],
+               z0: float, z1: float, what: str) -> Solid:
+    """A closed solid between two planar sections: outer and inner loops ruled from ``z0`` to ``z1``.
+
+    Curve ``k`` of a rear loop is joined to curve ``k`` of the front loop by a
+    ruled surface (equal curve parameters are joined), the two annular caps are
+    planar; the faces are sewn into one shell (no boolean).
+    """
+    wo0, wo1 = _section_wire(outer0, z0, what), _section_wire(outer1, z1, what)
+    wi0, wi1 = _section_wire(inner0, z0, what), _section_wire(inner1, z1, what)
+    sew = BRepBuilderAPI_Sewing(1e-6)
+    for sh in (_ruled_shell(wo0, wo1, f"{what} outside"), _ruled_shell(wi0, wi1, f"{what} inside"),
+               Face(wo0, [wi0]).wrapped, Face(wo1, [wi1]).wrapped):
+        sew.Add(sh)
+    sew.Perform()
+    shell = sew.SewedShape()
+    if shell.ShapeType() != TopAbs_SHELL:
+        raise GeometryError(f"{what}: sewing gave {shell.ShapeType()}, not one shell")
+    solid = BRepBuilderAPI_MakeSolid(TopoDS.Shell_s(shell)).Solid()
+    BRepLib.OrientClosedSolid_s(solid)
+    return Solid(solid)
 
 
 def volume(shape: Shape) -> float:
@@ -52,32 +102,6 @@ def _args(*shapes: Shape) -> TopTools_ListOfShape:
     for s in shapes:
         out.Append(s.wrapped)
     return out
-
-
-def glue_fuse(a: Solid, b: Solid, what: str) -> Solid:
-    """Fuse two solids that only touch (shared faces, no common volume) in glue mode.
-
-    Glue mode is several times faster than a general fuse but silently returns
-    garbage for overlapping arguments, so the result's solid count and volume
-    are checked against the sum of the parts.
-    """
-    op = BRepAlgoAPI_Fuse()
-    op.SetArguments(_args(a))
-    op.SetTools(_args(b))
-    op.SetGlue(BOPAlgo_GlueEnum.BOPAlgo_GlueShift)
-    op.SetRunParallel(True)
-    op.Build()
-    if not op.IsDone():
-        raise GeometryError(f"{what}: fuse failed")
-    result = Compound(op.Shape())
-    solids = result.solids()
-    expected = volume(a) + volume(b)
-    if len(solids) != 1:
-        raise GeometryError(f"{what}: fuse gave {len(solids)} solids instead of 1")
-    got = volume(solids[0])
-    if not math.isclose(got, expected, rel_tol=1e-7):
-        raise GeometryError(f"{what}: fused volume {got:.6f} != {expected:.6f} mm^3 (the parts overlap?)")
-    return solids[0]
 
 
 def cut_all(base: Solid, tools: list[Solid], what: str) -> Solid:

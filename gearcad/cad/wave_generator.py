@@ -1,37 +1,54 @@
-"""Wave generator: cam, flexible bearing (inner and outer race rings) and hub, as mounted.
+"""Wave generator: cam, flexible bearing (inner and outer race) and hub, as mounted in the coned cup.
 
-The deformation is a callable ``w(phi)``: radial displacement of the
-flexspline's neutral line (radius ``r_m``) at the undeformed angle ``phi``
-from the major axis (+y), default ``w0 cos 2 phi``. The neutral line is
-inextensible, so the tangential displacement is ``v = -int_0^phi w`` (for
-the cosine ``v = -(w0/2) sin 2 phi``); a point goes to radius ``r_m + w`` at
-polar angle ``phi + v / r_m``.
+The deformation is a :class:`~gearcad.geometry.kinematics.Deformation` of the
+flexspline's neutral line (radius ``r_m``), by default the design's
+``wave_generator.deformation`` model with ``w0`` at the open end of the cup.
+A point of the neutral line at material angle ``phi`` goes to radius
+``rho(phi)`` at polar angle ``theta(phi)`` (inextensible line), and the section
+normal there is turned by ``mu(phi)`` from the radius; every bearing contour is
+a normal offset of that deformed neutral line (sections keep their thickness):
+the outer race's outside is the flexspline bore, each race is
+``race_thickness`` thick, the inner race's bore is the cam contour.
 
-Every bearing surface is a normal offset of that deformed neutral line
-(sections keep their thickness and stay normal to it): the outer race's
-outside is the flexspline bore, each race is ``race_thickness`` thick, the
-inner race's bore is the cam contour. Balls are not modelled. The hub is the
-cam plug with its bore; the three solids are returned as one compound at
-their mounted position, centred on the toothed rim, each a named and
-coloured child (``hub``, ``inner_race``, ``outer_race``: sub-assemblies in STEP).
+Cup coning. The cup is held round by its diaphragm, so at height ``z`` (from
+the diaphragm) its deformation is the model scaled by ``s = z / L`` (``L`` the
+cup length) -- the law of the meshing analysis and of the 3D interference
+check. The bearing follows it as a real one does:
+
+* the cam, the inner race and the hub are rigid prisms; the cam pushes the
+  balls in the bearing's mid-plane (the ball plane ``z_b``), so their contours
+  are the ball-plane section, scale ``s_b = z_b / L``;
+* the outer race is thin and tilts with the cup: a ruled ring between its rear
+  and front sections (scale ``z / L`` at each), so its outside is the coned
+  bore over the whole bearing width. The ball track therefore differs from the
+  inner race's by up to ``w0 width / (2 L)`` at the race edges; the ball gap
+  takes it up (checked).
+
+Balls are not modelled. The three solids are returned as one compound at
+their mounted position, centred on the toothed rim, each a named and coloured
+child (``hub``, ``inner_race``, ``outer_race``: sub-assemblies in STEP).
+``Part.outline`` holds the ball-plane section (DXF), ``Part.ruled_sections``
+the outer race's rear and front loops (the 3D check meshes those).
+
+Units: mm, rad.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 
 import numpy as np
 from build123d import Color, Compound
 
 from gearcad.cad.part import Part
-from gearcad.cad.sketch import (Curve2D, approximate_points, circle_curve, closed_wire, curve_deviation, planar_face,
-                                signed_area)
-from gearcad.cad.solids import extrude
+from gearcad.cad.sketch import Curve2D, approximate_points, circle_curve, closed_wire, curve_deviation, planar_face, \
+    signed_area
+from gearcad.cad.solids import extrude, ruled_ring
 from gearcad.design import DriveDesign
 from gearcad.errors import GeometryError
+from gearcad.geometry.kinematics import Deformation, deformation_for_design
 
-__all__ = ["build_wave_generator", "deformed_contour", "neutral_line"]
+__all__ = ["bearing_contours", "build_wave_generator"]
 
 COLOR = (0.25, 0.45, 0.75)
 # the cam/hub in the part colour, the bearing races in two steel greys
@@ -40,31 +57,21 @@ GRID = 4096  # samples of the closed contours
 PIECES = 8  # B-spline pieces per contour
 
 
-def neutral_line(r_m: float, w: Callable[[np.ndarray], np.ndarray], v: Callable[[np.ndarray], np.ndarray] | None,
-                 phi: np.ndarray) -> np.ndarray:
-    """Deformed neutral-line points at material angles ``phi`` (a periodic grid over [0, 2 pi))."""
-    wv = np.asarray(w(phi), dtype=float)
-    if v is None:
-        # v' = -w, trapezoid on the periodic grid; the contour only closes if w has zero mean
-        h = phi[1] - phi[0]
-        vv = -np.concatenate([[0.0], np.cumsum(0.5 * h * (wv[1:] + wv[:-1]))])
-        closing = -(vv[-1] - 0.5 * h * (wv[-1] + wv[0]))
-        if abs(closing) > 1e-9 * r_m:
-            raise GeometryError(f"the deformation w(phi) has a non-zero mean: the neutral line would stretch "
-                                f"by {closing:.3e} mm")
-    else:
-        vv = np.asarray(v(phi), dtype=float)
-    theta = phi + vv / r_m
-    rho = r_m + wv
-    return rho[:, None] * np.stack([-np.sin(theta), np.cos(theta)], axis=-1)
+def bearing_contours(deformation: Deformation, scale: float, offsets: dict[str, float],
+                     samples: int = GRID) -> dict[str, np.ndarray]:
+    """Closed counter-clockwise contours at normal ``offsets`` (mm, negative inwards) from the deformed neutral line.
 
-
-def deformed_contour(line: np.ndarray, offset: float) -> np.ndarray:
-    """Normal offset of a closed counter-clockwise point loop (positive: outwards)."""
-    tangent = np.roll(line, -1, axis=0) - np.roll(line, 1, axis=0)
-    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
-    normal = np.stack([tangent[:, 1], -tangent[:, 0]], axis=-1)
-    return line + offset * normal
+    Args:
+        deformation: the neutral-line model (wave-generator frame, major axis on +y).
+        scale: coning scale ``s`` of every displacement (1: the model as given).
+        offsets: name -> signed distance from the neutral line along its normal.
+        samples: points per contour, at equally spaced material angles from the major axis.
+    """
+    model = deformation if scale == 1.0 else deformation.scaled(scale)
+    state = model.state(np.linspace(0.0, 2 * math.pi, samples, endpoint=False))
+    a = state.theta + state.mu  # direction of the section normal, from +y
+    normal = np.stack([-np.sin(a), np.cos(a)], axis=-1)
+    return {k: state.points + h * normal for k, h in offsets.items()}
 
 
 def _loop(points: np.ndarray, tol: float, label: str) -> tuple[list[Curve2D], float]:
@@ -81,44 +88,77 @@ def _loop(points: np.ndarray, tol: float, label: str) -> tuple[list[Curve2D], fl
     return curves, dev
 
 
-def build_wave_generator(design: DriveDesign, w: Callable[[np.ndarray], np.ndarray] | None = None,
-                         v: Callable[[np.ndarray], np.ndarray] | None = None) -> Part:
-    """The wave generator for ``design``; ``w``/``v`` override the cosine deformation (mm, of phi in rad)."""
+def _axes(contour: np.ndarray) -> tuple[float, float]:
+    r = np.linalg.norm(contour, axis=1)
+    return float(2 * r.max()), float(2 * r.min())
+
+
+def build_wave_generator(design: DriveDesign, deformation: Deformation | None = None, coning: bool = True) -> Part:
+    """The wave generator for ``design``.
+
+    Args:
+        design: the DriveDesign.
+        deformation: neutral-line model; default ``deformation_for_design(design,
+            design.wave_generator.deformation)`` (nominal ``w0`` at the cup's open end).
+        coning: False builds every section at the model's full deformation (a prism; for a
+            flexspline deformed uniformly along its axis).
+    """
     g = design.dimensions.wave_generator
     flex = design.dimensions.flexspline
     tol = design.export.sketch_tolerance * design.module
-    r_m, w0 = g.neutral_radius, g.w0
-    if w is None:
-        w = lambda phi: w0 * np.cos(2 * phi)  # noqa: E731
-        v = lambda phi: -0.5 * w0 * np.sin(2 * phi)  # noqa: E731
-    phi = np.linspace(0.0, 2 * math.pi, GRID, endpoint=False)
-    line = neutral_line(r_m, w, v, phi)
-    s_bore = g.bearing_outer_radius - r_m  # offsets from the neutral line (negative: inwards)
-    offsets = {"outer_race_outside": s_bore, "outer_race_bore": s_bore - g.race_thickness,
-               "inner_race_outside": s_bore - g.bearing_section + g.race_thickness,
-               "cam": s_bore - g.bearing_section}
-    loops, dev = {}, 0.0
-    for key, s in offsets.items():
-        loops[key], dk = _loop(deformed_contour(line, s), tol, key)
-        dev = max(dev, dk)
-    bore = circle_curve(g.hub_bore_diameter / 2, label="hub_bore")
+    model = deformation or deformation_for_design(design, design.wave_generator.deformation)
+    r_m = model.r_m
     z0 = flex.length - flex.face_width / 2 - g.width / 2
+    z1, z_ball = z0 + g.width, z0 + g.width / 2
+
+    def scale(z: float) -> float:
+        return z / flex.length if coning else 1.0
+
+    s_bore = g.bearing_outer_radius - r_m  # offsets from the neutral line (negative: inwards)
+    race = {"outer_race_outside": s_bore, "outer_race_bore": s_bore - g.race_thickness}
+    offsets = race | {"inner_race_outside": s_bore - g.bearing_section + g.race_thickness,
+                      "cam": s_bore - g.bearing_section}
+    ball = bearing_contours(model, scale(z_ball), offsets)
+    ends = [bearing_contours(model, scale(z), race) for z in (z0, z1)]
+    # the ball gap must absorb the outer race's tilt relative to the prismatic inner race
+    gap = np.min([np.linalg.norm(e["outer_race_bore"] - ball["inner_race_outside"], axis=1) for e in ends])
+    if not gap > 0.1 * (g.bearing_section - 2 * g.race_thickness):
+        raise GeometryError(f"wave generator: the coned outer race comes within {gap:.4f} mm of the inner race "
+                            f"(bearing section {g.bearing_section:.3f} mm, races {g.race_thickness:.3f} mm)")
+
+    loops, dev = {}, 0.0
+    for key, pts in ball.items():
+        loops[key], dk = _loop(pts, tol, key)
+        dev = max(dev, dk)
+    end_loops = []
+    for e, z in zip(ends, (z0, z1)):
+        (outside, d_o), (bore, d_b) = (_loop(e[k], tol, f"{k}_{z:.3f}") for k in race)
+        end_loops.append((z, [outside, bore]))
+        dev = max(dev, d_o, d_b)
+    bore = circle_curve(g.hub_bore_diameter / 2, label="hub_bore")
     loops["hub_bore"] = [bore]
 
-    def ring(outer: str, inner: str):  # own wires per solid: the solids touch but share no edges
+    def prism(outer: str, inner: str):  # own wires per solid: the solids touch but share no edges
         return extrude(planar_face(closed_wire(loops[outer]), signed_area(loops[outer]) > 0,
                                    [(closed_wire(loops[inner]), signed_area(loops[inner]) > 0)]), z0, g.width)
 
-    outer, inner, hub = ring("outer_race_outside", "outer_race_bore"), ring("inner_race_outside", "cam"), \
-        ring("cam", "hub_bore")
+    (_, (o0, b0)), (_, (o1, b1)) = end_loops
+    outer = ruled_ring(o0, b0, o1, b1, z0, z1, "wave generator outer race")
+    inner, hub = prism("inner_race_outside", "cam"), prism("cam", "hub_bore")
     for solid, name in ((hub, "hub"), (inner, "inner_race"), (outer, "outer_race")):
         solid.label, solid.color = name, Color(*CHILD_COLORS[name])
     shape = Compound(children=[hub, inner, outer])
-    info = {"deformation": design.wave_generator.deformation, "w0_mm": w0, "neutral_radius_mm": r_m,
+    cam_major, cam_minor = _axes(ball["cam"])
+    bore_rear, bore_front = (_axes(e["outer_race_outside"]) for e in ends)
+    info = {"deformation": design.wave_generator.deformation if deformation is None else model.name,
+            "w0_mm": model.w0, "neutral_radius_mm": r_m,
             "bearing_outer_diameter_mm": 2 * g.bearing_outer_radius, "bearing_section_mm": g.bearing_section,
             "race_thickness_mm": g.race_thickness, "width_mm": g.width, "hub_bore_diameter_mm": g.hub_bore_diameter,
-            "cam_major_axis_mm": float(2 * np.max(np.linalg.norm(deformed_contour(line, offsets["cam"]), axis=1))),
-            "cam_minor_axis_mm": float(2 * np.min(np.linalg.norm(deformed_contour(line, offsets["cam"]), axis=1))),
-            "z_range_mm": [z0, z0 + g.width]}
+            "coning": coning, "ball_plane_z_mm": z_ball,
+            "deformation_scale": {"rear": scale(z0), "ball_plane": scale(z_ball), "front": scale(z1)},
+            "cam_major_axis_mm": cam_major, "cam_minor_axis_mm": cam_minor,
+            "outer_race_major_axis_mm": {"rear": bore_rear[0], "front": bore_front[0]},
+            "outer_race_minor_axis_mm": {"rear": bore_rear[1], "front": bore_front[1]},
+            "ball_gap_min_mm": float(gap), "z_range_mm": [z0, z1]}
     outline = [loops["outer_race_outside"], loops["outer_race_bore"], loops["inner_race_outside"], loops["cam"], [bore]]
-    return Part("wave_generator", shape, 3, COLOR, None, z0 + g.width / 2, outline, dev, info)
+    return Part("wave_generator", shape, 3, COLOR, None, z_ball, outline, dev, info, end_loops)

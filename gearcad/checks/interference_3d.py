@@ -3,14 +3,17 @@
 What is meshed
 --------------
 Every part here is, where it can touch another part, a prism along the drive
-axis Z: the flexspline's toothed rim (``length - face_width <= z <= length``),
-the rigid-spline ring and the wave generator (cam, inner and outer race). Each
-is meshed from the very curves its B-rep was built from (``Part.sketch`` /
-``Part.outline``: the exact arcs and lines and the approximating B-splines),
-as polygons whose vertices lie on the curves and whose chords stay within a
-stated deviation, extruded with ``z_divisions`` slices (manifold3d
-``CrossSection`` -> ``Manifold.extrude``). The cup wall, diaphragm and boss
-are not meshed: nothing else reaches them.
+axis Z -- the flexspline's toothed rim (``length - face_width <= z <= length``),
+the rigid-spline ring, the wave generator's cam, inner race and hub -- or a
+ruled ring, the wave generator's coned outer race. Each is meshed from the
+very curves its B-rep was built from (``Part.sketch`` / ``Part.outline`` /
+``Part.ruled_sections``: the exact arcs and lines and the approximating
+B-splines), as polygons whose vertices lie on the curves and whose chords stay
+within a stated deviation, extruded with ``z_divisions`` slices (manifold3d
+``CrossSection`` -> ``Manifold.extrude``; the ruled race's rear and front
+polygons are sampled at equal curve parameters and joined vertex to vertex,
+as the ruled surface joins them). The cup wall, diaphragm and boss are not
+meshed: nothing else reaches them.
 
 Displacement field (the 2D model's, :mod:`gearcad.geometry.kinematics`)
 -----------------------------------------------------------------------
@@ -35,22 +38,21 @@ clockwise, in the flexspline's own frame, tooth 0 on +y) and height ``z``:
 ``omega`` is the wave generator's angle relative to the rigid spline (fixed);
 the flexspline has then turned by the output rotation ``-omega (z_c - z_f) /
 z_f`` (built into the tooth phases). The wave generator is turned by
-``omega``; it is used as built (prismatic, its own ``w0`` over its whole
-width). Against the coned bore that prism overlaps the rim wherever
-``s < 1``: a wedge of first-order volume ``2 r_b * int |w0_wg - s(z) w0| dz``
-over the wave generator's width (reported as
-``wave_generator_coning_wedge_mm3``; 43.6 mm^3 on the default design, whose
-wave generator spans the whole face). It is a real property of the parts as
-modelled (a rigid prismatic cam/race in a coned cup), not mesh noise;
-``check_interference_3d`` therefore checks the rigid spline only, and the
-fit of the wave generator itself is measured against the uniformly deformed
-bore (``DisplacementField.without_coning``).
+``omega`` and meshed as built (:mod:`gearcad.cad.wave_generator`): cam, inner
+race and hub prismatic at the ball-plane deformation, the outer race ruled
+between its rear and front sections, which follow the same coning law -- so
+its outside and the deformed bore are one surface, and the check measures
+whether the two independently built models (B-rep curves of the race, the
+displacement field on the rim) agree.
 
 Interference and contact
 ------------------------
 * ``volume_mm3``: volume of (deformed flexspline rim) ∩ (rigid spline).
 * ``wave_generator_volume_mm3``: (wave generator) ∩ (deformed flexspline rim):
-  the wave generator reaching into the rim through its bore.
+  the wave generator reaching into the rim through its bore. Its contact test
+  dilates the rim by ``wave_generator_contact_tolerance_mm`` the same way: a
+  bore that the wave generator does not fill (too small a ``w0`` on the cam,
+  no coning on one side) shows as "no contact" over part of the face.
 * Mesh deviation: a chord deviates at most ``chord`` from its curve, so the
   meshes of two solids that do not overlap can still overlap by at most
   ``d = chord_a + chord_b`` (+ the measured z-interpolation error of the
@@ -91,7 +93,9 @@ __all__ = [
     "prism",
     "rigid_section",
     "toothed_polygon",
-    "wave_generator_section",
+    "ruled_polygons",
+    "ruled_prism",
+    "wave_generator_mesh",
 ]
 
 
@@ -217,14 +221,74 @@ def rigid_section(part, settings: MeshSettings) -> list[np.ndarray]:
     return out
 
 
-def wave_generator_section(part, settings: MeshSettings) -> list[np.ndarray]:
-    """Contours of the wave generator (even-odd: outer race, ball gap, inner race + hub, hub bore)."""
+def _sagitta(curve, t: np.ndarray) -> float:
+    """Largest distance of the curve at interval midpoints from the chords between parameters ``t``."""
+    p = curve.points(t)
+    m = curve.points(0.5 * (t[1:] + t[:-1]))
+    a, ab = p[:-1], p[1:] - p[:-1]
+    q = m - a
+    return float(np.max(np.abs(ab[:, 0] * q[:, 1] - ab[:, 1] * q[:, 0]) / np.hypot(ab[:, 0], ab[:, 1])))
+
+
+def ruled_polygons(rear: list, front: list, tol: float) -> tuple[np.ndarray, np.ndarray]:
+    """Polygons of two corresponding loops sampled at the same curve parameters (chords within ``tol``).
+
+    Vertex ``i`` of the rear polygon and vertex ``i`` of the front one are the
+    points a ruled B-rep surface joins (equal parameters of corresponding curves).
+    """
+    out_r, out_f = [], []
+    for cr, cf in zip(rear, front, strict=True):
+        n = 32
+        while True:
+            t = np.linspace(0.0, 1.0, n + 1)
+            err = max(_sagitta(cr, t), _sagitta(cf, t))
+            if err <= 0.8 * tol:
+                break
+            n = max(2 * n if err > 16 * tol else n + 1, int(math.ceil(1.05 * n * math.sqrt(err / (0.8 * tol)))))
+        out_r.append(cr.points(t)[:-1])
+        out_f.append(cf.points(t)[:-1])
+    return np.vstack(out_r), np.vstack(out_f)
+
+
+def ruled_prism(rear: list[np.ndarray], front: list[np.ndarray], z0: float, z1: float):
+    """Manifold between corresponding contours at ``z0`` and ``z1``, vertices joined by straight lines."""
+    from scipy.spatial import cKDTree
+
+    base = prism(rear, z0, z1)
+    r, f = np.vstack(rear), np.vstack(front)
+    v = _vertices(base)
+    dist, idx = cKDTree(r).query(v[:, :2])
+    if dist.max() > 1e-9 * max(1.0, float(np.abs(r).max())):
+        raise ValueError(f"ruled mesh: a prism vertex is {dist.max():.3e} mm off its contour")
+    t = ((v[:, 2] - z0) / (z1 - z0))[:, None]
+    return _from_vertices(base, np.column_stack([r[idx] + t * (f[idx] - r[idx]), v[:, 2]]))
+
+
+def wave_generator_mesh(part, settings: MeshSettings):
+    """Manifold of the wave generator and the measured chord error of its outer race (mm).
+
+    The outer race (the surface that meets the flexspline bore) is meshed from
+    its ruled rear and front sections (``Part.ruled_sections``) when it has
+    them, else as a prism of its outline; inner race and hub as one prism (they
+    only touch each other).
+    """
     outer, outer_bore, inner, _cam, bore = part.outline
-    loops = [loop_polygon(outer, settings.smooth_chord, 4 * settings.dense),
-             loop_polygon(outer_bore, settings.smooth_chord, 4 * settings.dense),
-             loop_polygon(inner, settings.smooth_chord, 4 * settings.dense)]
-    loops.append(_circle_polygon(float(bore[0].data["radius"]), settings.smooth_chord))
-    return loops
+    tol = settings.smooth_chord
+    z0, z1 = part.info["z_range_mm"]
+    if part.ruled_sections:
+        (za, (o0, b0)), (zb, (o1, b1)) = part.ruled_sections
+        (po0, po1), (pb0, pb1) = ruled_polygons(o0, o1, tol), ruled_polygons(b0, b1, tol)
+        race = ruled_prism([po0, pb0], [po1, pb1], za, zb)
+        checks = [(po0, o0), (po1, o1)]
+    else:
+        po, pb = loop_polygon(outer, tol, 4 * settings.dense), loop_polygon(outer_bore, tol, 4 * settings.dense)
+        race = prism([po, pb], z0, z1)
+        checks = [(po, outer)]
+    chord = max(_chord_error(p, np.vstack([c.points(np.linspace(0, 1, 2000)) for c in curves]))
+                for p, curves in checks)
+    core = prism([loop_polygon(inner, tol, 4 * settings.dense),
+                  _circle_polygon(float(bore[0].data["radius"]), tol)], z0, z1)
+    return race + core, chord
 
 
 def prism(contours: list[np.ndarray], z0: float, z1: float, divisions: int = 0, offset: float = 0.0):
@@ -388,16 +452,15 @@ def _build_meshes(design, parts, settings: MeshSettings, field: DisplacementFiel
     r_flex = float(np.hypot(flex_sec[0][:, 0], flex_sec[0][:, 1]).max())
     reach = design.rigid_root_radius + 2.0 * design.module + max(0.0, field.factor - 1.0) * design.w0
     rigid_sec, r_crop = _rigid_cropped_section(parts.rigid_spline, settings, reach)
-    wg_sec = wave_generator_section(parts.wave_generator, settings)
 
     def pitch_dense(sketch):
         return np.vstack([c.points(np.linspace(0, 1, 200)) for c in sketch.curves])
 
-    wg_dense = np.vstack([c.points(np.linspace(0, 1, 2000)) for c in parts.wave_generator.outline[0]])
+    wg, wg_chord = wave_generator_mesh(parts.wave_generator, settings)
     chord = {"flexspline": _chord_error(flex_sec[0], pitch_dense(parts.flexspline.sketch)),
              "flexspline_bore": float(settings.smooth_chord),
              "rigid_spline": _chord_error(rigid_sec[-1], pitch_dense(parts.rigid_spline.sketch)),
-             "wave_generator": _chord_error(wg_sec[0], wg_dense)}
+             "wave_generator": wg_chord}
     pts = flex_sec[0][:: max(1, len(flex_sec[0]) // 4000)]
     z_err = field.z_interpolation_error(pts, z0, z1, settings.z_divisions)
     dev_r = chord["flexspline"] + chord["rigid_spline"] + z_err
@@ -408,7 +471,6 @@ def _build_meshes(design, parts, settings: MeshSettings, field: DisplacementFiel
     rz = parts.rigid_spline.info["z_range_mm"]
     wz = parts.wave_generator.info["z_range_mm"]
     rigid = prism(rigid_sec, rz[0], rz[1])
-    wg = prism(wg_sec, wz[0], wz[1])
     chord.update({"rigid_crop_radius": r_crop, "flexspline_tip_radius": r_flex})
     return _Meshes(flex, rigid, wg, (z0, z1), (wz[0], wz[1]), chord, z_err, time.perf_counter() - t0)
 
@@ -479,18 +541,12 @@ def interference_3d(design, parts, angles_deg: list[float] | None = None, settin
     chord = {k: v for k, v in M.chord.items() if k not in ("rigid_crop_radius", "flexspline_tip_radius")}
     dev_r = chord["flexspline"] + chord["rigid_spline"] + M.z_error
     dev_w = chord["flexspline_bore"] + chord["wave_generator"] + M.z_error
-    wz0, wz1 = M.wg_z_range
-    zz = np.linspace(max(wz0, M.z_range[0]), min(wz1, M.z_range[1]), 201)
-    w_wg = float(parts.wave_generator.info["w0_mm"])
-    depth = np.abs(w_wg - field.scale(zz) * field.deformation.w0)  # at the axes; x max(+-cos 2 phi, 0) around
-    r_b = design.dimensions.flexspline.rim_bore_radius
-    wedge = 2.0 * r_b * float(np.trapezoid(depth, zz)) if zz[-1] > zz[0] else 0.0
     res.update({
-        "wave_generator_coning_wedge_mm3": wedge,
         "units": {"volume": "mm^3", "length": "mm", "angle": "deg", "time": "s"},
         "angles_relative_to": "rigid spline (fixed); the flexspline has turned by the output rotation",
         "deformation": field.deformation.describe() | {"factor": field.factor, "coning": field.coning},
-        "coning": "w(z) = w0 * z / cup_length (z from the diaphragm); wave generator as built (uniform w0)",
+        "coning": "w(z) = w0 * z / cup_length (z from the diaphragm); wave generator as built: cam at the "
+                  "ball-plane deformation, outer race coned with the cup",
         "contact_tolerance_mm": ctol,
         "wave_generator_contact_tolerance_mm": wtol,
         "mesh": {"chord_mm": settings.chord, "smooth_chord_mm": settings.smooth_chord,
@@ -510,10 +566,15 @@ def interference_3d(design, parts, angles_deg: list[float] | None = None, settin
 
 
 def check_interference_3d(result: dict[str, Any]) -> None:
-    """Raise :class:`~gearcad.errors.CheckError` unless the drive is interference-free and in contact."""
+    """Raise :class:`~gearcad.errors.CheckError` unless the rim meets both mating parts without interference."""
     from gearcad.checks import require
 
     for i, ang in enumerate(result["angles_deg"]):
         require(not result["interference"][i], f"3D interference with the rigid spline at {ang:.3f} deg: "
                 f"{result['volume_mm3'][i]:.3e} mm^3 > {result['threshold_mm3'][i]:.3e} mm^3")
         require(result["contact"][i], f"no 3D contact with the rigid spline at {ang:.3f} deg")
+        require(not result["wave_generator_interference"][i], f"3D interference of the wave generator with the "
+                f"flexspline bore at {ang:.3f} deg: {result['wave_generator_volume_mm3'][i]:.3e} mm^3 > "
+                f"{result['wave_generator_threshold_mm3'][i]:.3e} mm^3")
+        require(result["wave_generator_contact"][i], f"the wave generator does not meet the flexspline bore "
+                f"at {ang:.3f} deg")

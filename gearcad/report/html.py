@@ -88,9 +88,12 @@ def _checks(report: dict[str, Any]) -> list[list[Any]]:
             rows.append(["3D: contact with the rigid spline at every angle (0.01 m dilation)", sum(inter["contact"]),
                          ("check", all(inter["contact"]))])
     if inter and "wave_generator_interference" in inter:
-        rows.append(["3D: wave generator ∩ coned flexspline bore (mm³; known model limitation, see README)",
+        rows.append(["3D: wave generator ∩ deformed flexspline bore beyond the mesh threshold (mm³)",
                      max(inter.get("wave_generator_volume_mm3", [0])),
                      ("check", not any(inter["wave_generator_interference"]))])
+        rows.append(["3D: wave generator fills the bore at every angle (0.01 m dilation)",
+                     sum(inter.get("wave_generator_contact", [])),
+                     ("check", all(inter.get("wave_generator_contact", [])))])
     teeth = {"flexspline": report.get("drive", {}).get("flexspline_teeth"),
              "rigid_spline": report.get("drive", {}).get("rigid_teeth"),
              "pinion_cutter": report.get("cutter", {}).get("teeth")}
