@@ -1,8 +1,9 @@
 """All gearcad benchmarks in one command: time and peak memory, for 100, 200 and 320 flexspline teeth.
 
 Each measurement runs in a fresh process so its peak memory (ru_maxrss) is its
-own; the time is the operation's wall time without imports, and the table
-also shows the whole process for the full build.
+own; the time is the operation's wall time without imports (the median of 5
+after a cold call for the sub-second tasks), and the table also shows the
+whole process for the full build.
 
 Run:   .venv/bin/python benchmarks/run_all.py [--teeth 100 200 320] [--json benchmarks/results/latest.json]
 
@@ -34,6 +35,17 @@ TARGETS = {
 }
 
 
+def _median_seconds(fn, repeat: int = 5) -> float:
+    """Median wall time of ``repeat`` calls (the sub-second tasks; one cold call is made first)."""
+    fn()
+    runs = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        runs.append(time.perf_counter() - t0)
+    return sorted(runs)[len(runs) // 2]
+
+
 def _design(z_f: int):
     from gearcad.design import DriveDesign, DriveInputs
 
@@ -44,10 +56,7 @@ def task_chain(z_f: int) -> dict:
     from gearcad.geometry.chain import compute_profiles
 
     d = _design(z_f)
-    compute_profiles(d)  # warm caches of the import machinery
-    t0 = time.perf_counter()
-    compute_profiles(d)
-    return {"seconds": time.perf_counter() - t0}
+    return {"seconds": _median_seconds(lambda: compute_profiles(d))}
 
 
 def task_conjugate(z_f: int) -> dict:
@@ -57,11 +66,10 @@ def task_conjugate(z_f: int) -> dict:
 
     d = _design(z_f)
     ps = compute_profiles(d)
-    motion = ToothMotion(deformation_for_design(d), d.z_f, d.z_c)
-    kinematic_rigid_profile(ps.flexspline_generating_half, motion, d.rigid_tip_radius)
-    t0 = time.perf_counter()
-    kinematic_rigid_profile(ps.flexspline_generating_half, motion, d.rigid_tip_radius)
-    return {"seconds": time.perf_counter() - t0}
+    deformation = deformation_for_design(d)
+    # the whole trimmed rigid profile, the motion's spline tables included
+    return {"seconds": _median_seconds(lambda: kinematic_rigid_profile(
+        ps.flexspline_generating_half, ToothMotion(deformation, d.z_f, d.z_c), d.rigid_tip_radius))}
 
 
 def task_meshing(z_f: int) -> dict:
@@ -75,15 +83,13 @@ def task_meshing(z_f: int) -> dict:
     ps = compute_profiles(d)
     model = MeshingModel(ps.flexspline, ps.rigid_fitted, deformation_for_design(d), d.z_f, d.z_c, d.rigid_pitch_radius)
     omegas = np.arange(180) * (2 * np.pi / d.z_c) / 180
-    t0 = time.perf_counter()
-    analyse_meshing(model, omegas, 0.002 * d.module, 1e-4 * d.module)
-    return {"seconds": time.perf_counter() - t0}
+    return {"seconds": _median_seconds(lambda: analyse_meshing(model, omegas, 0.002 * d.module, 1e-4 * d.module))}
 
 
 def task_parts(z_f: int) -> dict:
+    """What ``gearcad build`` does in its "solids" and "export step + stl" stages (STEP written by forked children)."""
     from gearcad.cad import build_drive
-    from gearcad.cad.assembly import assembly
-    from gearcad.cad.export import export_part_step, write_step, write_stl
+    from gearcad.cad.export import export_drive
     from gearcad.geometry.chain import compute_profiles
 
     d = _design(z_f)
@@ -95,16 +101,10 @@ def task_parts(z_f: int) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         t1 = time.perf_counter()
-        sizes = {}
-        for part in parts:
-            sizes[part.name] = export_part_step(part, folder).stat().st_size
-        write_step(assembly(list(parts)), folder / "step" / "assembly.step")
-        lin, ang = d.export.stl_linear_tolerance, d.export.stl_angular_tolerance
-        for part in parts:
-            write_stl(part.shape, folder / "stl" / f"{part.name}.stl", lin, ang)
+        export_drive(list(parts), folder, d.export.stl_linear_tolerance, d.export.stl_angular_tolerance)
         out["export_seconds"] = time.perf_counter() - t1
+        out["step_bytes"] = {p.name: (folder / "step" / f"{p.name}.step").stat().st_size for p in parts}
     out["seconds"] = time.perf_counter() - t0
-    out["step_bytes"] = sizes
     return out
 
 
