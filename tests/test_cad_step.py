@@ -103,3 +103,33 @@ def test_export_drive_forked_equals_serial(tmp_path):
     for p in parts:  # the two-pass mesh (Watson curved, Delabella planar) is closed and has the volume
         check_mesh(p.name, load_mesh(tmp_path / "a" / "stl" / f"{p.name}.stl"), volume(p.shape),
                    per_solid=p.expected_solids > 1)
+
+
+def test_reimport_reads_what_build123d_reads(tmp_path):
+    """The check's own reader (no self-intersection healing) against build123d's import_step, and a bad file."""
+    import math
+
+    from build123d import import_step
+
+    from gearcad.cad import build_drive
+    from gearcad.cad.export import export_drive
+    from gearcad.cad.solids import count_solids, is_valid, volume
+    from gearcad.checks import CheckError
+    from gearcad.checks.step import reimport_all, step_summary
+    from gearcad.design import DriveDesign, DriveInputs
+    from gearcad.geometry.chain import compute_profiles
+
+    d = DriveDesign(drive=DriveInputs(module=0.5, flexspline_teeth=40, rigid_teeth=42))
+    parts = list(build_drive(compute_profiles(d)))
+    export_drive(parts, tmp_path, 0.01, math.radians(11.5))
+    paths = sorted((tmp_path / "step").glob("*.step"))
+    ours = reimport_all(paths, workers=2)
+    for p in paths:
+        ref = import_step(p)
+        assert ours[str(p)] == {"volume_mm3": volume(ref), "solids": count_solids(ref), "valid": is_valid(ref),
+                                "label": ref.label, "children": [c.label for c in ref.children or []]}, p.name
+    assert ours[str(tmp_path / "step" / "assembly.step")]["children"] == [p.name for p in parts]
+    bad = tmp_path / "bad.step"
+    bad.write_bytes((tmp_path / "step" / "pinion_cutter.step").read_bytes()[:5000])
+    with pytest.raises(CheckError):
+        step_summary(str(bad))

@@ -1,7 +1,14 @@
 """STEP re-import: volume, solid count and names read back from the written files.
 
-Reading STEP is slow (seconds per 200-tooth part), so :func:`reimport_all`
-spreads the files over worker processes: fresh interpreters running
+The files are read with OCC's XCAF reader (names, assembly structure) and its
+shape healing, except the healing of self-intersecting wires: that pass is
+quadratic in the edges of a wire, and a toothed face has one wire of
+thousands of edges (it took 85 % of the 8.8 s read of the default rigid
+spline, 1.5 s without it). The check is the stricter for it: the solids must
+come back valid and with their volume without having been repaired.
+
+Reading is still the slowest check, so :func:`reimport_all` spreads the files
+over worker processes: fresh interpreters running
 ``python -m gearcad.checks.step FILE...`` (no fork of a process holding
 OpenCASCADE's thread pools, no ``__main__`` guard needed by callers).
 """
@@ -17,21 +24,65 @@ from typing import Any
 
 from gearcad.checks import require
 
-__all__ = ["check_step", "reimport_all", "step_summary"]
+__all__ = ["check_step", "read_step", "reimport_all", "step_summary"]
 
 REL_VOLUME = 1e-6
 
 
+def _label_name(label) -> str:
+    from OCP.TCollection import TCollection_AsciiString
+    from OCP.TDataStd import TDataStd_Name
+
+    attr = TDataStd_Name()
+    if label.FindAttribute(TDataStd_Name.GetID_s(), attr):
+        return TCollection_AsciiString(attr.Get()).ToCString()
+    return ""
+
+
+def read_step(path: str):
+    """The shape of a STEP file, its top-level name and its components' names (see the module docstring)."""
+    from OCP.Resource import Resource_DataMapOfAsciiStringAsciiString
+    from OCP.STEPCAFControl import STEPCAFControl_Reader
+    from OCP.TCollection import TCollection_AsciiString, TCollection_ExtendedString
+    from OCP.TDF import TDF_Label, TDF_LabelSequence
+    from OCP.TDocStd import TDocStd_Document
+    from OCP.XCAFDoc import XCAFDoc_DocumentTool, XCAFDoc_ShapeTool
+    from OCP.IFSelect import IFSelect_ReturnStatus
+
+    doc = TDocStd_Document(TCollection_ExtendedString("XCAF"))
+    reader = STEPCAFControl_Reader()
+    reader.SetNameMode(True)
+    require(reader.ReadFile(path) == IFSelect_ReturnStatus.IFSelect_RetDone, f"{path}: not a readable STEP file")
+    fix = Resource_DataMapOfAsciiStringAsciiString()  # after ReadFile, which loads the defaults
+    fix.Bind(TCollection_AsciiString("FixShape.FixSelfIntersectionMode"), TCollection_AsciiString("0"))
+    reader.SetShapeFixParameters(fix)
+    require(reader.Transfer(doc), f"{path}: STEP transfer failed")
+    tool = XCAFDoc_DocumentTool.ShapeTool_s(doc.Main())
+    free = TDF_LabelSequence()
+    tool.GetFreeShapes(free)
+    require(free.Length() == 1, f"{path}: {free.Length()} top-level shapes, expected 1")
+    top = free.Value(1)
+    children = []
+    if XCAFDoc_ShapeTool.IsAssembly_s(top):
+        comps = TDF_LabelSequence()
+        XCAFDoc_ShapeTool.GetComponents_s(top, comps)
+        for i in range(1, comps.Length() + 1):
+            ref = TDF_Label()
+            comp = comps.Value(i)
+            children.append(_label_name(ref if XCAFDoc_ShapeTool.GetReferredShape_s(comp, ref) else comp))
+    return XCAFDoc_ShapeTool.GetShape_s(top), _label_name(top), children
+
+
 def step_summary(path: str) -> dict[str, Any]:
     """Volume, solid count, validity and top-level names of a STEP file (runs in a worker)."""
-    from build123d import import_step
+    from build123d import Shape
 
     from gearcad.cad.solids import count_solids, is_valid, volume
 
-    shape = import_step(path)
-    children = list(shape.children) if shape.children else []
+    topo, label, children = read_step(path)
+    shape = Shape(topo)
     return {"volume_mm3": volume(shape), "solids": count_solids(shape), "valid": is_valid(shape),
-            "label": shape.label, "children": [c.label for c in children]}
+            "label": label, "children": children}
 
 
 def reimport_all(paths: list[Path], workers: int) -> dict[str, dict[str, Any]]:
