@@ -136,6 +136,7 @@ class ToothMotion:
         aa = a[rows]
         x = lo - flo * (hi - lo) / (f[rows, j + 1] - flo)  # regula falsi start
         spl, dspl = self._spline, self._spline.derivative()
+        converged = np.zeros(len(rows), dtype=bool)
         for _ in range(iterations):
             fx = np.einsum("ij,ji->i", aa, spl(x))
             dfx = np.einsum("ij,ji->i", aa, dspl(x))
@@ -144,12 +145,16 @@ class ToothMotion:
             flo = np.where(left, fx, flo)
             hi = np.where(left, hi, x)
             with np.errstate(divide="ignore", invalid="ignore"):
-                xn = x - fx / dfx
-            bad = ~np.isfinite(xn) | (xn <= lo) | (xn >= hi)
+                step = fx / dfx
+            xn = x - step
+            # a Newton step of a few ulp is converged even if it leaves the (now tight) bracket: bisecting
+            # then would throw the root away and cost ~40 halvings
+            small = np.abs(step) < 1e-14
+            bad = ~small & (~np.isfinite(xn) | (xn <= lo) | (xn >= hi))
             xn = np.where(bad, 0.5 * (lo + hi), xn)
-            done = np.abs(xn - x) < 1e-15
-            x = xn
-            if done.all():
+            x = np.where(converged, x, xn)
+            converged |= small | (fx == 0.0)
+            if converged.all():
                 break
         out[rows] = x
         return out, count
