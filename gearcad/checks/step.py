@@ -3,9 +3,9 @@
 The files are read with OCC's XCAF reader (names, assembly structure) and its
 shape healing, except the healing of self-intersecting wires: that pass is
 quadratic in the edges of a wire, and a toothed face has one wire of
-thousands of edges (it took 85 % of the 8.8 s read of the default rigid
-spline, 1.5 s without it). The check is the stricter for it: the solids must
-come back valid and with their volume without having been repaired.
+thousands of edges (the default rigid spline's transfer took 9.3 s with it,
+1.5 s without). The check is the stricter for it: the solids must come back
+valid and with their volume without having been repaired.
 
 Reading is still the slowest check, so :func:`reimport_all` spreads the files
 over worker processes: fresh interpreters running
@@ -39,15 +39,15 @@ def _label_name(label) -> str:
     return ""
 
 
-def read_step(path: str):
-    """The shape of a STEP file, its top-level name and its components' names (see the module docstring)."""
+def read_step(path: str) -> tuple[Any, str, list[str]]:
+    """The shape (``TopoDS_Shape``) of a STEP file, its top-level name and its components' names."""
+    from OCP.IFSelect import IFSelect_ReturnStatus
     from OCP.Resource import Resource_DataMapOfAsciiStringAsciiString
     from OCP.STEPCAFControl import STEPCAFControl_Reader
     from OCP.TCollection import TCollection_AsciiString, TCollection_ExtendedString
     from OCP.TDF import TDF_Label, TDF_LabelSequence
     from OCP.TDocStd import TDocStd_Document
     from OCP.XCAFDoc import XCAFDoc_DocumentTool, XCAFDoc_ShapeTool
-    from OCP.IFSelect import IFSelect_ReturnStatus
 
     doc = TDocStd_Document(TCollection_ExtendedString("XCAF"))
     reader = STEPCAFControl_Reader()
