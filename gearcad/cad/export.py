@@ -44,14 +44,14 @@ from OCP.BRepAdaptor import BRepAdaptor_Surface
 from OCP.BRepTools import BRepTools
 from OCP.GeomAbs import GeomAbs_Plane
 from OCP.TopAbs import TopAbs_FACE
-from OCP.TopExp import TopExp_Explorer
 from OCP.TopLoc import TopLoc_Location
-from OCP.TopoDS import TopoDS, TopoDS_Compound
+from OCP.TopoDS import TopoDS_Compound
 from OCP.IMeshTools import IMeshTools_MeshAlgoType, IMeshTools_Parameters
 from OCP.StlAPI import StlAPI_Writer
 
 from gearcad.cad.part import Part
 from gearcad.cad.sketch import Curve2D
+from gearcad.cad.solids import sub_shapes
 from gearcad.errors import GeometryError
 
 __all__ = ["STEP_TIMESTAMP", "canonical_occurrence_ids", "canonical_styles", "export_drive", "export_part_step",
@@ -307,12 +307,9 @@ def mesh(shape: Shape, linear: float, angular_rad: float) -> None:
     every build.
     """
     BRepTools.Clean_s(shape.wrapped)
-    faces = TopExp_Explorer(shape.wrapped, TopAbs_FACE)
     planar, curved = [], []
-    while faces.More():
-        f = TopoDS.Face_s(faces.Current())
+    for f in sub_shapes(shape.wrapped, TopAbs_FACE):
         (planar if BRepAdaptor_Surface(f).GetType() == GeomAbs_Plane else curved).append(f)
-        faces.Next()
     for group, algo in ((curved, IMeshTools_MeshAlgoType.IMeshTools_MeshAlgoType_Watson),
                         (planar, IMeshTools_MeshAlgoType.IMeshTools_MeshAlgoType_Delabella)):
         if not group:

@@ -24,7 +24,6 @@ from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Surface
 from OCP.BRepPrimAPI import BRepPrimAPI_MakePrism
 from OCP.GeomAbs import GeomAbs_Circle, GeomAbs_Plane
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_FORWARD, TopAbs_REVERSED
-from OCP.TopExp import TopExp_Explorer
 from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face, TopoDS_Iterator, TopoDS_Shell, TopoDS_Solid, TopoDS_Wire
 from OCP.gp import gp_Vec
 
@@ -32,7 +31,7 @@ from build123d import Axis, Face, Location, Solid, Wire
 
 from gearcad.cad.part import Part
 from gearcad.cad.sketch import clearance_profile, circle_curve, closed_wire, planar_face, sketch_profile, toothed_wire
-from gearcad.cad.solids import cut_all, extrude, hole_circles, volume
+from gearcad.cad.solids import cut_all, extrude, hole_circles, sub_shapes, volume
 from gearcad.errors import GeometryError
 from gearcad.design import DriveDesign
 from gearcad.dimensions import FlexsplineDims
@@ -69,19 +68,11 @@ def _cup_solid(dims: FlexsplineDims, ring_width: float) -> Solid:
 
 
 def _faces(shape) -> list[TopoDS_Face]:
-    out, exp = [], TopExp_Explorer(shape, TopAbs_FACE)
-    while exp.More():
-        out.append(TopoDS.Face_s(exp.Current()))
-        exp.Next()
-    return out
+    return sub_shapes(shape, TopAbs_FACE)
 
 
 def _edges(shape) -> list[TopoDS_Edge]:
-    out, exp = [], TopExp_Explorer(shape, TopAbs_EDGE)
-    while exp.More():
-        out.append(TopoDS.Edge_s(exp.Current()))
-        exp.Next()
-    return out
+    return sub_shapes(shape, TopAbs_EDGE)
 
 
 def _wires(face: TopoDS_Face) -> list[TopoDS_Wire]:
@@ -106,8 +97,13 @@ def _circle_radius(edge: TopoDS_Edge) -> float | None:
     return c.Circle().Radius() if c.GetType() == GeomAbs_Circle else None
 
 
+def _is_circle(edge: TopoDS_Edge, radius: float) -> bool:
+    r = _circle_radius(edge)
+    return r is not None and abs(r - radius) < 1e-9
+
+
 def _has_circle(shape, radius: float) -> bool:
-    return any((r := _circle_radius(e)) is not None and abs(r - radius) < 1e-9 for e in _edges(shape))
+    return any(_is_circle(e, radius) for e in _edges(shape))
 
 
 def _one(items: list, what: str):
@@ -141,8 +137,7 @@ def _attach_rim(cup: Solid, rim: Solid, z: float, r_bore: float, r_wall: float) 
     rim_bore = _one([f for f in rim_faces if BRepAdaptor_Surface(f).GetType() != GeomAbs_Plane
                      and _has_circle(f, r_bore)], "rim bore faces")
     wall_wire = _one([w for w in _wires(annulus) if _has_circle(w, r_wall)], "cup wall circles")
-    bore_edge = _one([e for e in _edges(annulus) if (r := _circle_radius(e)) is not None and abs(r - r_bore) < 1e-9],
-                     "cup bore circles")
+    bore_edge = _one([e for e in _edges(annulus) if _is_circle(e, r_bore)], "cup bore circles")
 
     def outer_wire(face: TopoDS_Face) -> TopoDS_Wire:
         return _one([w for w in _wires(face) if not _has_circle(w, r_bore)], "toothed outlines")

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 from OCP.BRepAlgoAPI import BRepAlgoAPI_Cut
 from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeSolid, BRepBuilderAPI_MakeWire, BRepBuilderAPI_Sewing
@@ -12,34 +11,24 @@ from OCP.BRepGProp import BRepGProp
 from OCP.BRepLib import BRepLib
 from OCP.BRepOffsetAPI import BRepOffsetAPI_ThruSections
 from OCP.GProp import GProp_GProps
-from OCP.TopAbs import TopAbs_SHELL, TopAbs_SOLID
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_SHELL, TopAbs_SOLID, TopAbs_ShapeEnum
 from OCP.TopoDS import TopoDS
 from OCP.TopExp import TopExp_Explorer
 from OCP.TopTools import TopTools_ListOfShape
 
 from build123d import Compound, Face, Location, Shape, Solid, Wire
 
+from gearcad.cad.sketch import Curve2D, closed_wire
 from gearcad.errors import GeometryError
 
-if TYPE_CHECKING:
-    from gearcad.cad.sketch import Curve2D
-
-__all__ = ["circle_wire", "count_solids", "cut_all", "extrude", "hole_circles", "is_valid", "ruled_ring", "volume"]
+__all__ = ["circle_wire", "count_solids", "cut_all", "extrude", "hole_circles", "is_valid", "ruled_ring", "sub_shapes",
+           "volume"]
 
 
 def extrude(face: Face, z0: float, height: float) -> Solid:
     """``face`` (in the XY plane) extruded once from ``z = z0`` to ``z0 + height``."""
     solid = Solid.extrude(face, (0.0, 0.0, height))
     return solid.moved(Location((0.0, 0.0, z0))) if z0 else solid
-
-
-def _section_wire(curves: list[Curve2D], z: float, what: str) -> Wire:
-    mk = BRepBuilderAPI_MakeWire()
-    for c in curves:
-        mk.Add(c.edge())
-    if not mk.IsDone():
-        raise GeometryError(f"{what}: section wire failed (error {mk.Error()})")
-    return Wire(mk.Wire()).moved(Location((0.0, 0.0, z)))
 
 
 def _ruled_shell(rear: Wire, front: Wire, what: str):
@@ -61,8 +50,8 @@ def ruled_ring(outer0: list[Curve2D], inner0: list[Curve2D], outer1: list[Curve2
     ruled surface (equal curve parameters are joined), the two annular caps are
     planar; the faces are sewn into one shell (no boolean).
     """
-    wo0, wo1 = _section_wire(outer0, z0, what), _section_wire(outer1, z1, what)
-    wi0, wi1 = _section_wire(inner0, z0, what), _section_wire(inner1, z1, what)
+    wo0, wo1, wi0, wi1 = (closed_wire(c).moved(Location((0.0, 0.0, z)))
+                          for c, z in ((outer0, z0), (outer1, z1), (inner0, z0), (inner1, z1)))
     sew = BRepBuilderAPI_Sewing(1e-6)
     for sh in (_ruled_shell(wo0, wo1, f"{what} outside"), _ruled_shell(wi0, wi1, f"{what} inside"),
                Face(wo0, [wi0]).wrapped, Face(wo1, [wi1]).wrapped):
@@ -83,13 +72,20 @@ def volume(shape: Shape) -> float:
     return float(props.Mass())
 
 
-def count_solids(shape: Shape) -> int:
-    exp = TopExp_Explorer(shape.wrapped, TopAbs_SOLID)
-    n = 0
+_DOWNCAST = {TopAbs_SOLID: TopoDS.Solid_s, TopAbs_FACE: TopoDS.Face_s, TopAbs_EDGE: TopoDS.Edge_s}
+
+
+def sub_shapes(shape, kind: TopAbs_ShapeEnum) -> list:
+    """Every sub-shape of ``kind`` (solid, face or edge) of a ``TopoDS_Shape``, downcast, in explorer order."""
+    cast, out, exp = _DOWNCAST[kind], [], TopExp_Explorer(shape, kind)
     while exp.More():
-        n += 1
+        out.append(cast(exp.Current()))
         exp.Next()
-    return n
+    return out
+
+
+def count_solids(shape: Shape) -> int:
+    return len(sub_shapes(shape.wrapped, TopAbs_SOLID))
 
 
 def is_valid(shape: Shape) -> bool:

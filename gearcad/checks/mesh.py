@@ -117,17 +117,14 @@ def solid_meshes(shape) -> list:
     import trimesh
     from OCP.BRep import BRep_Tool
     from OCP.TopAbs import TopAbs_FACE, TopAbs_REVERSED, TopAbs_SOLID
-    from OCP.TopExp import TopExp_Explorer
     from OCP.TopLoc import TopLoc_Location
-    from OCP.TopoDS import TopoDS
+
+    from gearcad.cad.solids import sub_shapes
 
     out = []
-    solids = TopExp_Explorer(shape.wrapped, TopAbs_SOLID)
-    while solids.More():
+    for solid in sub_shapes(shape.wrapped, TopAbs_SOLID):
         verts, tris, base = [], [], 0
-        faces = TopExp_Explorer(solids.Current(), TopAbs_FACE)
-        while faces.More():
-            face = TopoDS.Face_s(faces.Current())
+        for face in sub_shapes(solid, TopAbs_FACE):
             loc = TopLoc_Location()
             tri = BRep_Tool.Triangulation_s(face, loc)
             require(tri is not None, "a face has no triangulation")
@@ -140,7 +137,5 @@ def solid_meshes(shape) -> list:
                 a, b, c = tri.Triangle(i).Get()
                 tris.append((base + a - 1, base + c - 1, base + b - 1) if flip else (base + a - 1, base + b - 1, base + c - 1))
             base += tri.NbNodes()
-            faces.Next()
         out.append(trimesh.Trimesh(np.array(verts), np.array(tris), process=True))
-        solids.Next()
     return out
