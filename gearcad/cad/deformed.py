@@ -33,9 +33,10 @@ import numpy as np
 from build123d import Axis
 
 from gearcad.cad.part import Part
-from gearcad.cad.sketch import Curve2D, approximate_points, dense_polyline_distance
+from gearcad.cad.sketch import Curve2D, approximate_points, dense_polyline_distance, loop_splines
 from gearcad.cad.solids import count_solids, is_valid, ruled_ring, volume
 from gearcad.errors import GeometryError
+from gearcad.geometry.curves import polygon_area, rotate
 
 __all__ = ["DeformedRim", "deformed_assembly", "deformed_rim", "write_deformed"]
 
@@ -53,11 +54,6 @@ def _pitch_dense(sketch, per_curve: int) -> tuple[np.ndarray, list[int]]:
         pts.append(p)
         n += len(p)
     return np.vstack(pts), starts
-
-
-def _rotate(p: np.ndarray, a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.column_stack([c * p[:, 0] - s * p[:, 1], s * p[:, 0] + c * p[:, 1]])
 
 
 class DeformedRim:
@@ -85,10 +81,9 @@ class DeformedRim:
         ref, self.ref_starts = _pitch_dense(sk, REFINE * (per_curve - 1) + 1)
         self.teeth = sk.teeth
         self.n_pitch, self.n_ref = len(pitch), len(ref)
-        self.outline = np.vstack([_rotate(pitch, -k * sk.pitch) for k in range(sk.teeth)])  # closed, clockwise
-        self.reference = np.vstack([_rotate(ref, -k * sk.pitch) for k in range(sk.teeth)])
-        bore = [loop for loop in flexspline.outline if len(loop) == 1 and loop[0].is_full_circle]
-        self.bore_radius = float(bore[0][0].data["radius"])
+        self.outline = np.vstack([rotate(pitch, -k * sk.pitch) for k in range(sk.teeth)])  # closed, clockwise
+        self.reference = np.vstack([rotate(ref, -k * sk.pitch) for k in range(sk.teeth)])
+        self.bore_radius = float(flexspline.circles()[0].data["radius"])
         t = np.linspace(0.0, 2 * math.pi, 4096, endpoint=False)
         self.bore = self.bore_radius * np.column_stack([np.cos(t), np.sin(t)])  # closed, counter-clockwise
 
@@ -113,25 +108,15 @@ class DeformedRim:
                 out.append(c)
                 ridx = np.arange(k * nr + rb[i], k * nr + rb[i + 1] + 1) % len(reference)
                 dev = max(dev, _deviation(c, reference[ridx]))
-        m = len(bore) // BORE_PIECES
-        bcs = []
-        for k in range(BORE_PIECES):
-            idx = np.arange(k * m, (k + 1) * m + 1) % len(bore)
-            c = approximate_points(bore[idx], self.tol, f"deformed_bore_{k}")
-            bcs.append(c)
-            dev = max(dev, _deviation(c, bore[idx]))
-        return out, bcs, dev
+        pieces = loop_splines(bore, BORE_PIECES, self.tol, "deformed_bore")
+        dev = max([dev] + [_deviation(c, pts) for c, pts in pieces])
+        return out, [c for c, _ in pieces], dev
 
 
 def _deviation(c: Curve2D, reference: np.ndarray) -> float:
     """Largest distance of dense points of the deformed curve from the spline (sampled 4x denser; mm)."""
     on = c.points(np.linspace(0.0, 1.0, 4 * len(reference)))
     return float(dense_polyline_distance(reference, on).max())
-
-
-def _polygon_area(p: np.ndarray) -> float:
-    x, y = p[:, 0], p[:, 1]
-    return 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
 
 
 def deformed_rim(design, flexspline: Part, omega: float = 0.0, field=None) -> Part:
@@ -147,10 +132,10 @@ def deformed_rim(design, flexspline: Part, omega: float = 0.0, field=None) -> Pa
     solid = ruled_ring(o0, b0, o1, b1, rim.z0, rim.z1, "deformed rim")
     b = rim.z1 - rim.z0
     (po0, pb0), (po1, pb1) = ((rim._move(rim.reference, z), rim._move(rim.bore, z)) for z in (rim.z0, rim.z1))
-    a0 = _polygon_area(po0) - _polygon_area(pb0)
-    a1 = _polygon_area(po1) - _polygon_area(pb1)
-    am = _polygon_area(0.5 * (po0 + po1)) - _polygon_area(0.5 * (pb0 + pb1))
-    undeformed = (_polygon_area(rim.reference) - _polygon_area(rim.bore)) * b
+    a0 = abs(polygon_area(po0)) - abs(polygon_area(pb0))
+    a1 = abs(polygon_area(po1)) - abs(polygon_area(pb1))
+    am = abs(polygon_area(0.5 * (po0 + po1))) - abs(polygon_area(0.5 * (pb0 + pb1)))
+    undeformed = (abs(polygon_area(rim.reference)) - abs(polygon_area(rim.bore))) * b
     vol = volume(solid)
     info: dict[str, Any] = {
         "wave_generator_deg": math.degrees(omega),

@@ -44,6 +44,10 @@ class Part:
     info: dict[str, Any] = field(default_factory=dict)
     ruled_sections: list[tuple[float, list[list[Curve2D]]]] = field(default_factory=list)
 
+    def circles(self) -> list[Curve2D]:
+        """The outline's loops that are one full circle (bores, outer rims, bolt holes), in outline order."""
+        return [loop[0] for loop in self.outline if len(loop) == 1 and loop[0].is_full_circle]
+
     def labelled(self) -> Shape:
         """The shape with its label and colour set (as written to STEP)."""
         self.shape.label = self.name

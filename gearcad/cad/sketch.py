@@ -34,11 +34,11 @@ from OCP.TopoDS import TopoDS, TopoDS_Edge
 
 from build123d import Face, Wire
 
-from gearcad.errors import GeometryError
-from gearcad.geometry.curves import Profile, Segment, polyline_distance, segment_turn
+from gearcad.errors import DesignError, GeometryError
+from gearcad.geometry.curves import Profile, Segment, offset_profile, polygon_area, polyline_distance, segment_turn
 
 __all__ = ["Curve2D", "ToothSketch", "approximate_points", "closed_wire", "circle_curve", "dense_polyline_distance",
-           "planar_face", "signed_area", "sketch_profile", "toothed_wire"]
+           "loop_splines", "planar_face", "signed_area", "sketch_profile", "toothed_wire"]
 
 _MIRROR = np.array([-1.0, 1.0])
 
@@ -184,6 +184,20 @@ def approximate_points(points: np.ndarray, tol: float, label: str) -> Curve2D:
     return _bspline_from_geom(fit.Curve(), label)
 
 
+def loop_splines(points: np.ndarray, pieces: int, tol: float, label: str) -> list[tuple[Curve2D, np.ndarray]]:
+    """A closed point loop (no repeated end point) as ``pieces`` approximating B-splines sharing their end points.
+
+    Each spline comes with the points it approximates, for the caller's deviation measure.
+    """
+    n = len(points)
+    step = n // pieces
+    out = []
+    for k in range(pieces):
+        pts = points[np.arange(k * step, (k + 1) * step + 1) % n]
+        out.append((approximate_points(pts, tol, label), pts))
+    return out
+
+
 def curve_deviation(curve: Curve2D, reference: np.ndarray) -> float:
     """Largest distance between ``curve`` and a dense reference polyline, both ways (mm)."""
     geom = curve.geom()
@@ -310,7 +324,7 @@ class ToothSketch:
         """
         pts = np.vstack([np.zeros((1, 2))] + [c.points(np.linspace(0.0, 1.0, 16, endpoint=False)) for c in self.curves]
                         + [self.curves[-1].end[None, :]])
-        return _shoelace(pts) > 0.0
+        return polygon_area(pts) > 0.0
 
     def outline(self) -> list[Curve2D]:
         """The whole closed outline, ``teeth`` pitches, as plain curves."""
@@ -371,14 +385,9 @@ def circle_curve(radius: float, center: tuple[float, float] = (0.0, 0.0), label:
                                   "a1": 2 * math.pi})
 
 
-def _shoelace(p: np.ndarray) -> float:
-    x, y = p[:, 0], p[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
-
-
 def signed_area(curves: list[Curve2D], samples: int = 16) -> float:
     """Signed area (positive: counter-clockwise) of a closed chain of curves, from sample points."""
-    return _shoelace(np.vstack([c.points(np.linspace(0.0, 1.0, samples, endpoint=False)) for c in curves]))
+    return polygon_area(np.vstack([c.points(np.linspace(0.0, 1.0, samples, endpoint=False)) for c in curves]))
 
 
 def planar_face(outer: Wire, outer_ccw: bool, holes: list[tuple[Wire, bool]] = ()) -> Face:
@@ -439,9 +448,6 @@ def clearance_profile(profile, clearance: float, key: str):
     Raises:
         DesignError: naming ``key`` when the offset cannot be made (e.g. larger than a fillet radius).
     """
-    from gearcad.errors import DesignError
-    from gearcad.geometry.curves import offset_profile
-
     try:
         return offset_profile(profile, -clearance)
     except ValueError as exc:

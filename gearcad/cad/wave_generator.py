@@ -41,7 +41,7 @@ import numpy as np
 from build123d import Color, Compound
 
 from gearcad.cad.part import Part
-from gearcad.cad.sketch import Curve2D, approximate_points, circle_curve, closed_wire, curve_deviation, planar_face, \
+from gearcad.cad.sketch import Curve2D, circle_curve, closed_wire, curve_deviation, loop_splines, planar_face, \
     signed_area
 from gearcad.cad.solids import extrude, ruled_ring
 from gearcad.design import DriveDesign
@@ -76,16 +76,8 @@ def bearing_contours(deformation: Deformation, scale: float, offsets: dict[str, 
 
 def _loop(points: np.ndarray, tol: float, label: str) -> tuple[list[Curve2D], float]:
     """A closed point loop as PIECES approximating B-splines (sharing end points) and its deviation."""
-    n = len(points)
-    step = n // PIECES
-    curves, dev = [], 0.0
-    for k in range(PIECES):
-        idx = np.arange(k * step, (k + 1) * step + 1) % n
-        pts = points[idx]
-        c = approximate_points(pts, tol, label)
-        curves.append(c)
-        dev = max(dev, curve_deviation(c, pts))
-    return curves, dev
+    pieces = loop_splines(points, PIECES, tol, label)
+    return [c for c, _ in pieces], max(curve_deviation(c, pts) for c, pts in pieces)
 
 
 def _axes(contour: np.ndarray) -> tuple[float, float]:

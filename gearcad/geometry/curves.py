@@ -36,6 +36,7 @@ __all__ = [
     "offset_profile",
     "offset_segment",
     "polar_angle",
+    "polygon_area",
     "remove_loops",
     "rotate",
     "rotation_matrix",
@@ -61,6 +62,12 @@ def rotate(points: np.ndarray, angle: float | np.ndarray) -> np.ndarray:
     c, s = np.cos(angle), np.sin(angle)
     x, y = points[..., 0], points[..., 1]
     return np.stack([c * x - s * y, s * x + c * y], axis=-1)
+
+
+def polygon_area(points: np.ndarray) -> float:
+    """Signed area of a closed polygon (n, 2), no repeated end point (positive: counter-clockwise)."""
+    x, y = points[:, 0], points[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
 
 
 def cross2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
