@@ -197,17 +197,9 @@ class Job:
                        f"{self.design.meshing.contact_tolerance * self.design.module:.4f} mm")
         inter = self.report.get("interference_3d")
         if inter:
-            for i, ang in enumerate(inter["angles_deg"]):
-                if inter["interference"][i]:
-                    out.append(f"3D: deformed flexspline overlaps the rigid spline by {inter['volume_mm3'][i]:.3e} "
-                               f"mm^3 at {ang:.3f} deg")
-                elif not inter["contact"][i]:
-                    out.append(f"3D: the deformed flexspline does not reach the rigid spline at {ang:.3f} deg")
-                if inter["wave_generator_interference"][i]:
-                    out.append(f"3D: the wave generator overlaps the deformed flexspline bore by "
-                               f"{inter['wave_generator_volume_mm3'][i]:.3e} mm^3 at {ang:.3f} deg")
-                elif not inter["wave_generator_contact"][i]:
-                    out.append(f"3D: the wave generator does not fill the deformed flexspline bore at {ang:.3f} deg")
+            from gearcad.checks.interference_3d import interference_findings
+
+            out += [f"3D: {f}" for f in interference_findings(inter)]
         return out
 
     def finish(self, folder: Path) -> None:

@@ -74,12 +74,12 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
-from gearcad.geometry.curves import polar_angle
+from gearcad.geometry.curves import polar_angle, rotate
 from gearcad.geometry.kinematics import Deformation, deformation_for_design, tooth_poses
 
 __all__ = [
@@ -87,6 +87,7 @@ __all__ = [
     "MeshSettings",
     "check_interference_3d",
     "field_for_design",
+    "interference_findings",
     "flexspline_rim_section",
     "interference_3d",
     "loop_polygon",
@@ -176,12 +177,7 @@ def toothed_polygon(sketch, tol: float, dense: int = 400) -> np.ndarray:
     One pitch is polygonised and rotated ``teeth`` times, as the wire was built.
     """
     pitch = loop_polygon(sketch.curves, tol, dense)
-    out = []
-    for k in range(sketch.teeth):
-        a = -k * sketch.pitch
-        c, s = math.cos(a), math.sin(a)
-        out.append(np.column_stack([c * pitch[:, 0] - s * pitch[:, 1], s * pitch[:, 0] + c * pitch[:, 1]]))
-    return np.vstack(out)
+    return np.vstack([rotate(pitch, -k * sketch.pitch) for k in range(sketch.teeth)])
 
 
 def _circle_polygon(radius: float, tol: float, center=(0.0, 0.0)) -> np.ndarray:
@@ -204,21 +200,15 @@ def _chord_error(poly: np.ndarray, curves_dense: np.ndarray) -> float:
 
 def flexspline_rim_section(part, settings: MeshSettings) -> list[np.ndarray]:
     """Contours of the flexspline rim section: toothed outline and bore."""
-    sketch = part.sketch
-    bore = [loop for loop in part.outline if len(loop) == 1 and loop[0].is_full_circle]
-    rb = float(bore[0][0].data["radius"])
-    return [toothed_polygon(sketch, settings.chord, settings.dense), _circle_polygon(rb, settings.smooth_chord)]
+    rb = float(part.circles()[0].data["radius"])
+    return [toothed_polygon(part.sketch, settings.chord, settings.dense), _circle_polygon(rb, settings.smooth_chord)]
 
 
 def rigid_section(part, settings: MeshSettings) -> list[np.ndarray]:
     """Contours of the rigid-spline ring: outer circle, toothed bore, bolt holes."""
-    out = []
-    for loop in part.outline:
-        if len(loop) == 1 and loop[0].is_full_circle:
-            d = loop[0].data
-            out.append(_circle_polygon(float(d["radius"]), settings.smooth_chord, tuple(d["center"])))
-    out.append(toothed_polygon(part.sketch, settings.chord, settings.dense))
-    return out
+    out = [_circle_polygon(float(c.data["radius"]), settings.smooth_chord, tuple(c.data["center"]))
+           for c in part.circles()]
+    return out + [toothed_polygon(part.sketch, settings.chord, settings.dense)]
 
 
 def _sagitta(curve, t: np.ndarray) -> float:
@@ -393,12 +383,7 @@ class DisplacementField:
         return worst
 
     def with_factor(self, factor: float) -> DisplacementField:
-        return DisplacementField(self.deformation, self.z_f, self.z_c, self.cup_length, self.root_radius,
-                                 self.blend, factor, self.coning)
-
-    def without_coning(self) -> DisplacementField:
-        return DisplacementField(self.deformation, self.z_f, self.z_c, self.cup_length, self.root_radius,
-                                 self.blend, self.factor, False)
+        return replace(self, factor=factor)
 
 
 def field_for_design(design, deformation: Deformation | None = None) -> DisplacementField:
@@ -565,16 +550,27 @@ def interference_3d(design, parts, angles_deg: list[float] | None = None, settin
     return res
 
 
+def interference_findings(result: dict[str, Any]) -> list[str]:
+    """What is wrong at each angle: interference (with the amount) or, failing that, no contact; for both mates."""
+    out = []
+    for i, ang in enumerate(result["angles_deg"]):
+        if result["interference"][i]:
+            out.append(f"3D interference with the rigid spline at {ang:.3f} deg: "
+                       f"{result['volume_mm3'][i]:.3e} mm^3 > {result['threshold_mm3'][i]:.3e} mm^3")
+        elif not result["contact"][i]:
+            out.append(f"no 3D contact with the rigid spline at {ang:.3f} deg")
+        if result["wave_generator_interference"][i]:
+            out.append(f"3D interference of the wave generator with the flexspline bore at {ang:.3f} deg: "
+                       f"{result['wave_generator_volume_mm3'][i]:.3e} mm^3 > "
+                       f"{result['wave_generator_threshold_mm3'][i]:.3e} mm^3")
+        elif not result["wave_generator_contact"][i]:
+            out.append(f"the wave generator does not meet the flexspline bore at {ang:.3f} deg")
+    return out
+
+
 def check_interference_3d(result: dict[str, Any]) -> None:
     """Raise :class:`~gearcad.errors.CheckError` unless the rim meets both mating parts without interference."""
     from gearcad.checks import require
 
-    for i, ang in enumerate(result["angles_deg"]):
-        require(not result["interference"][i], f"3D interference with the rigid spline at {ang:.3f} deg: "
-                f"{result['volume_mm3'][i]:.3e} mm^3 > {result['threshold_mm3'][i]:.3e} mm^3")
-        require(result["contact"][i], f"no 3D contact with the rigid spline at {ang:.3f} deg")
-        require(not result["wave_generator_interference"][i], f"3D interference of the wave generator with the "
-                f"flexspline bore at {ang:.3f} deg: {result['wave_generator_volume_mm3'][i]:.3e} mm^3 > "
-                f"{result['wave_generator_threshold_mm3'][i]:.3e} mm^3")
-        require(result["wave_generator_contact"][i], f"the wave generator does not meet the flexspline bore "
-                f"at {ang:.3f} deg")
+    findings = interference_findings(result)
+    require(not findings, "; ".join(findings))

@@ -80,20 +80,16 @@ def _checks(report: dict[str, Any]) -> list[list[Any]]:
                      ("check", not mesh.get("interference"))])
         rows.append(["meshing: teeth in contact at every wave-generator angle", mesh.get("teeth_in_contact"),
                      ("check", mesh.get("teeth_in_contact", 0) > 0)])
-    inter = report.get("interference_3d")
-    if inter and "interference" in inter:
-        rows.append(["3D: deformed flexspline ∩ rigid spline beyond the mesh threshold (mm³)",
-                     max(inter.get("volume_mm3", [0])), ("check", not any(inter["interference"]))])
-        if "contact" in inter:
-            rows.append(["3D: contact with the rigid spline at every angle (0.01 m dilation)", sum(inter["contact"]),
-                         ("check", all(inter["contact"]))])
-    if inter and "wave_generator_interference" in inter:
-        rows.append(["3D: wave generator ∩ deformed flexspline bore beyond the mesh threshold (mm³)",
-                     max(inter.get("wave_generator_volume_mm3", [0])),
-                     ("check", not any(inter["wave_generator_interference"]))])
-        rows.append(["3D: wave generator fills the bore at every angle (0.01 m dilation)",
-                     sum(inter.get("wave_generator_contact", [])),
-                     ("check", all(inter.get("wave_generator_contact", [])))])
+    inter = report.get("interference_3d") or {}
+    for key, overlap, contact in (("", "deformed flexspline ∩ rigid spline", "contact with the rigid spline"),
+                                  ("wave_generator_", "wave generator ∩ deformed flexspline bore",
+                                   "wave generator fills the bore")):
+        if f"{key}interference" in inter:
+            rows.append([f"3D: {overlap} beyond the mesh threshold (mm³)", max(inter.get(f"{key}volume_mm3", [0])),
+                         ("check", not any(inter[f"{key}interference"]))])
+        if f"{key}contact" in inter:
+            rows.append([f"3D: {contact} at every angle (0.01 m dilation)", sum(inter[f"{key}contact"]),
+                         ("check", all(inter[f"{key}contact"]))])
     teeth = {"flexspline": report.get("drive", {}).get("flexspline_teeth"),
              "rigid_spline": report.get("drive", {}).get("rigid_teeth"),
              "pinion_cutter": report.get("cutter", {}).get("teeth")}
