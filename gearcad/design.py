@@ -226,6 +226,20 @@ class WaveGeneratorInputs:
                                 minimum=0.0, exclusive_minimum=True)
     hub_bore_diameter: float | None = param(None, "mm", "bore of the cam hub (input shaft); default 0.2 d", minimum=0.0,
                                             exclusive_minimum=True)
+    type: str = param("ball_bearing", "-", "wave generator: an elliptical cam in a flexible ball bearing, or "
+                      "standard deep-groove bearings on pins of a carrier pressing the flexspline bore (the "
+                      "flexspline then takes the roller model's shape, not wave_generator.deformation)",
+                      choices=("ball_bearing", "rollers"))
+    roller_bearing: str = param("608", "-", "rollers: ISO 15 designation of every roller bearing (README, Roller "
+                                "wave generator, lists the table)")
+    rollers: int = param(4, "-", "rollers: number of roller bearings, a multiple of drive.waves, the same number on "
+                         "every lobe, symmetric about its major axis", minimum=1, maximum=24)
+    roller_spacing: float = param(50.0, "deg", "rollers: angle between neighbouring rollers of one lobe (with more "
+                                  "than one roller per lobe)", minimum=0.0, maximum=90.0)
+    roller_width: float | None = param(None, "mm", "rollers: width of the bearings; default the table's (shielded "
+                                       "68x bearings are often 1 mm wider)", minimum=0.0, exclusive_minimum=True)
+    ring_thickness: float = param(0.0, "mm", "rollers: a thin printed ring between the rollers and the flexspline "
+                                  "bore (0: the rollers run on the bore)", minimum=0.0)
 
 
 @dataclass(frozen=True)

@@ -113,7 +113,7 @@ def as_made_model(ps: ProfileSet, draw: ErrorDraw) -> MeshingModel:
         rigid = offset_profile(ps.analysed_rigid, rigid_offset)
     except ValueError as exc:
         raise DesignError("tolerance", f"flank offset of the sample cannot be made: {exc}") from None
-    deformation = deformation_for_design(d, d.wave_generator.deformation)
+    deformation = deformation_for_design(d)
     if draw.w0_mm:
         if not d.w0 + draw.w0_mm > 0:
             raise DesignError("tolerance.w0_std", f"w0 error {draw.w0_mm:.4g} mm removes the deformation")

@@ -277,7 +277,7 @@ def conjugate_pair(design: DriveDesign) -> ConjugatePair:
         from gearcad.geometry.envelope import ToothMotion, kinematic_rigid_profile
         from gearcad.geometry.kinematics import deformation_for_design
 
-        motion = ToothMotion(deformation_for_design(design, design.wave_generator.deformation), design.z_f, design.z_c,
+        motion = ToothMotion(deformation_for_design(design), design.z_f, design.z_c,
                              waves=design.drive.waves)
         kinematic, undercuts["rigid_theoretical"] = kinematic_rigid_profile(flex_gen_half, motion, r_tip_c)
         rigid_half = _exact_lands(kinematic.segments[: len(kinematic.segments) // 2], convex=False)

@@ -38,8 +38,13 @@ Deformation models (:class:`Deformation` subclasses):
   (exactly inextensible). The ellipse is the neutral line itself, not the cam
   (the cam would be its inward offset by half the rim and the bearing).
 
-Other generators (rollers, discs) are new :class:`Deformation` subclasses
-that provide :meth:`Deformation.state`.
+* :class:`RollerDeformation` -- the roller wave generator: the flexspline as a
+  thin inextensible ring on the rollers (curved-beam ring theory: free spans
+  and roller contacts, :mod:`gearcad.geometry.ring`), a Fourier series whose
+  harmonics the contact problem gives.
+
+Other generators (discs) are new :class:`Deformation` subclasses that provide
+:meth:`Deformation.state`.
 
 Drive kinematics: with the wave generator turned by ``omega`` relative to the
 rigid spline, flexspline teeth pass the major axis as fast as rigid-spline
@@ -65,6 +70,7 @@ from scipy.special import ellipe, ellipeinc
 
 from gearcad.errors import DesignError
 from gearcad.geometry.curves import polar_angle
+from gearcad.geometry.rollers import roller_layout
 
 __all__ = [
     "DEFAULT_RIM_THICKNESS_RATIO",
@@ -74,9 +80,11 @@ __all__ = [
     "EllipticalDeformation",
     "FourierDeformation",
     "NeutralState",
+    "RollerDeformation",
     "ToothPoses",
     "default_rim_thickness",
     "deformation_for_design",
+    "design_deformation_model",
     "field_for_design",
     "neutral_radius",
     "output_rotation",
@@ -208,13 +216,17 @@ class FourierDeformation(Deformation):
             out += c * n**order * np.cos(n * phi + order * np.pi / 2)
         return out
 
-    def state(self, phi):
-        phi = np.asarray(phi, dtype=float)
-        r = self.r_m
-        w, dw, d2w = self._w(phi, 0), self._w(phi, 1), self._w(phi, 2)
+    def _sums(self, phi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``w``, ``dw/dphi``, ``d2w/dphi2`` and ``v`` at ``phi``."""
         v = np.zeros_like(phi)
         for n, c in self.harmonics:
             v -= c / n * np.sin(n * phi)
+        return self._w(phi, 0), self._w(phi, 1), self._w(phi, 2), v
+
+    def state(self, phi):
+        phi = np.asarray(phi, dtype=float)
+        r = self.r_m
+        w, dw, d2w, v = self._sums(phi)
         rho, theta = r + w, phi + v / r
         dtheta, d2theta = 1.0 - w / r, -dw / r  # dv/dphi = -w
         mu, dmu = _normal_turn(rho, dw, dtheta, d2w, d2theta)
@@ -233,6 +245,59 @@ class FourierDeformation(Deformation):
     def describe(self):
         return {**super().describe(), "harmonics_mm": {str(n): c for n, c in self.harmonics},
                 "inextensibility": "linear (first order)"}
+
+
+class RollerDeformation(FourierDeformation):
+    """The flexspline as a thin inextensible ring on the rollers of a roller wave generator.
+
+    Curved-beam theory of the ring (:mod:`gearcad.geometry.ring`): the shape
+    of least bending energy that keeps the neutral line outside every roller
+    (offset by half the rim and any printed ring): free spans obeying the
+    unloaded ring equation, point contacts or contact arcs on the rollers. Its
+    harmonics are those of the ring's solution on the model's rollers
+    (:class:`gearcad.geometry.rollers.RollerLayout`, ``w(0) = w0``); cup
+    sections scale them (exact for point contacts, where the linear ring's
+    shape is proportional to the rollers' reach).
+
+    Args:
+        r_m: neutral-line radius (mm).
+        harmonics: ``{n: w_n}`` (mm), orders a multiple of the lobes.
+        layout: the report's description of the rollers (``RollerLayout.describe()``).
+    """
+
+    layout: tuple[tuple[str, object], ...]
+
+    def __init__(self, r_m: float, harmonics: dict[int, float] | Sequence[tuple[int, float]],
+                 layout: dict | tuple[tuple[str, object], ...] = ()):
+        super().__init__(r_m, harmonics, name="rollers")
+        object.__setattr__(self, "layout", tuple(dict(layout).items()))
+        orders = np.array([n for n, _ in self.harmonics])
+        step = int(orders[0])
+        if not np.array_equal(orders, step * np.arange(1, len(orders) + 1)):
+            raise ValueError("roller harmonics must be the orders n = k * waves, k = 1, 2, ...")
+        coeff = np.array([c for _, c in self.harmonics])
+        # complex coefficients of w, w', w'' and v as polynomials in z = exp(i step phi)
+        object.__setattr__(self, "_poly", np.stack([coeff, 1j * orders * coeff, -(orders**2) * coeff,
+                                                    1j * coeff / orders]).astype(complex))
+        object.__setattr__(self, "_step", step)
+
+    def _sums(self, phi):
+        # Horner in z: one complex multiply-add per harmonic instead of a cosine each
+        z = np.exp(1j * self._step * phi)
+        acc = np.zeros((4, *phi.shape), dtype=complex)
+        for k in range(self._poly.shape[1] - 1, -1, -1):
+            acc = (acc + self._poly[:, k].reshape((4,) + (1,) * phi.ndim)) * z
+        w, dw, d2w, v = acc.real
+        return w, dw, d2w, v
+
+    def scaled(self, factor):
+        return RollerDeformation(self.r_m, {n: factor * c for n, c in self.harmonics}, self.layout)
+
+    def describe(self):
+        return {**super().describe(), "wave_generator": "rollers",
+                "model": "rollers: thin inextensible ring on the rollers (curved-beam ring theory, "
+                         "free spans and roller contacts)",
+                "rollers": dict(self.layout)}
 
 
 class CosineDeformation(FourierDeformation):
@@ -430,16 +495,28 @@ def tooth_poses(deformation: Deformation, phi: np.ndarray, omega: np.ndarray,
     return ToothPoses(phi, omega, A + omega, Tr, dA + dom, dTr, st)
 
 
-def deformation_for_design(design, model: str = "cosine", rim_thickness: float | None = None,
+def design_deformation_model(design) -> str:
+    """The model of a design's wave generator: ``"rollers"`` for rollers, else ``wave_generator.deformation``."""
+    return "rollers" if design.wave_generator.type == "rollers" else design.wave_generator.deformation
+
+
+def deformation_for_design(design, model: str | None = None, rim_thickness: float | None = None,
                            harmonics: dict[int, float] | None = None) -> Deformation:
     """The deformation model of a :class:`~gearcad.design.DriveDesign`.
 
     Args:
-        model: ``"cosine"``, ``"elliptical"`` or ``"fourier"`` (needs ``harmonics``, mm).
+        model: ``"cosine"``, ``"elliptical"``, ``"rollers"`` (the ring on the design's rollers,
+            :func:`gearcad.geometry.rollers.roller_layout`) or ``"fourier"`` (needs ``harmonics``, mm);
+            default the design's own (:func:`design_deformation_model`).
         rim_thickness: mm; default the flexspline's rim (``design.dimensions``), as built.
     """
+    model = design_deformation_model(design) if model is None else model
     t = design.dimensions.flexspline.rim_thickness if rim_thickness is None else float(rim_thickness)
     r_m = neutral_radius(design.flexspline_root_radius, t)
+    if model == "rollers":
+        layout = roller_layout(design)
+        return RollerDeformation(r_m, dict(zip(layout.contact.orders.tolist(), layout.contact.amplitudes.tolist(),
+                                               strict=True)), layout.describe())
     if model == "cosine":
         return CosineDeformation(r_m, design.w0)
     if model == "elliptical":
@@ -448,7 +525,7 @@ def deformation_for_design(design, model: str = "cosine", rim_thickness: float |
         if not harmonics:
             raise DesignError("kinematics.harmonics", "the fourier model needs harmonics {n: w_n}")
         return FourierDeformation(r_m, harmonics)
-    raise DesignError("kinematics.model", f"must be 'cosine', 'elliptical' or 'fourier', got {model!r}")
+    raise DesignError("kinematics.model", f"must be 'cosine', 'elliptical', 'rollers' or 'fourier', got {model!r}")
 
 
 # ---------------------------------------------------------------------------
@@ -543,11 +620,11 @@ class DisplacementField:
 def field_for_design(design, deformation: Deformation | None = None) -> DisplacementField:
     """The displacement field of a design: the 2D meshing model's deformation and the cup's coning.
 
-    The deformation defaults to ``deformation_for_design(design, wave_generator.deformation)``
+    The deformation defaults to ``deformation_for_design(design)`` (the wave generator's model)
     (the flexspline's rim as built) -- the model the 2D meshing analysis uses.
     """
     f = design.dimensions.flexspline
     if deformation is None:
-        deformation = deformation_for_design(design, design.wave_generator.deformation, rim_thickness=f.rim_thickness)
+        deformation = deformation_for_design(design, rim_thickness=f.rim_thickness)
     return DisplacementField(deformation, design.z_f, design.z_c, f.length, float(design.flexspline_root_radius),
                              0.25 * design.module)

@@ -766,7 +766,7 @@ def drive_meshing_model(design: DriveDesign, flexspline: Profile, rigid: Profile
     ``deformation`` replaces the wave generator's, ``center_offset`` and ``pitch_error`` add assembly
     and pitch errors (see :class:`MeshingModel`).
     """
-    dm = deformation or deformation_for_design(design, design.wave_generator.deformation)
+    dm = deformation or deformation_for_design(design)
     return MeshingModel(flexspline, rigid, dm, design.z_f, design.z_c, design.rigid_pitch_radius,
                         rigid_name=f"rigid_{design.meshing.rigid_profile}", waves=design.drive.waves,
                         center_offset=center_offset, pitch_error=pitch_error)
