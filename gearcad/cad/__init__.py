@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from gearcad.cad.part import PART_NAMES, DrivePart
+from gearcad.errors import DesignError
 from gearcad.geometry.chain import ProfileSet
 
 __all__ = ["DriveParts", "PART_NAMES", "DrivePart", "build_drive"]
@@ -44,6 +45,9 @@ def build_drive(ps: ProfileSet, deformation=None) -> DriveParts:
     from gearcad.cad.wave_generator import build_wave_generator
 
     d = ps.design
+    if d.wave_generator.type == "rollers":
+        raise DesignError("wave_generator.type", "this version analyses the roller wave generator in 2D (gearcad "
+                                                 "profiles, the meshing analysis) but does not build its solids")
     return DriveParts(
         flexspline=build_flexspline(d, ps.flexspline),
         rigid_spline=build_rigid_spline(d, ps),
