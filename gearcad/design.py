@@ -240,6 +240,17 @@ class WaveGeneratorInputs:
                                        "68x bearings are often 1 mm wider)", minimum=0.0, exclusive_minimum=True)
     ring_thickness: float = param(0.0, "mm", "rollers: a thin printed ring between the rollers and the flexspline "
                                   "bore (0: the rollers run on the bore)", minimum=0.0)
+    ball_series: str = param("metric", "-", "ball series the default ball diameter is taken from (table "
+                             "gearcad/geometry/balls.toml: ISO 3290 metric, inch, or the 6 mm / 4.5 mm BBs)",
+                             choices=("metric", "inch", "bb"))
+    ball_diameter: float | None = param(None, "mm", "ball diameter, a size of the ball table; default the largest "
+                                        "of ball_series whose grooves are at most 0.4 race_thickness deep",
+                                        minimum=0.0, exclusive_minimum=True)
+    ball_count: int | None = param(None, "-", "number of balls; default as many as fit at a pitch of 1.4 ball "
+                                   "diameters", minimum=3, maximum=1000)
+    groove_conformity: float = param(0.52, "-", "raceway groove radius / ball diameter, both races (circular-arc "
+                                     "grooves)", minimum=0.5, exclusive_minimum=True, maximum=0.6)
+    cage: bool = param(False, "-", "a simple cage ring with one pocket per ball in the race gap")
 
 
 @dataclass(frozen=True)
@@ -423,6 +434,8 @@ class DriveDesign:
         _ = self.rack  # builds and validates the rack
         _ = self.dimensions  # resolves and validates the part dimensions
         _ = self.flexspline_material, self.rigid_material  # unknown names are input errors
+        if self.wave_generator.type == "ball_bearing":
+            _ = self.ball_bearing  # balls that do not fit are input errors
 
     # --- primary -------------------------------------------------------
     @property
@@ -554,6 +567,13 @@ class DriveDesign:
         from gearcad.dimensions import resolve_dimensions
 
         return resolve_dimensions(self)
+
+    @cached_property
+    def ball_bearing(self):
+        """The ball-bearing wave generator's balls, grooves and cage, see :mod:`gearcad.geometry.ball_bearing`."""
+        from gearcad.geometry.ball_bearing import ball_bearing_layout  # it reads this module's design
+
+        return ball_bearing_layout(self)
 
     @cached_property
     def flexspline_material(self) -> Material:
