@@ -96,3 +96,46 @@ def test_margin_must_stay_below_the_contact_tolerance():
     assert "meshing.allowance_margin" in str(err.value)
     DriveDesign(meshing=MeshingInputs(allowance_margin=0.02, contact_tolerance=0.01),
                 rigid=RigidInputs(flank_allowance=0.01))  # a given allowance does not use the margin
+
+
+def test_the_bracket_is_closed_from_below_by_a_bound(auto):
+    """The search's lower side is an upper bound of the smallest backlash at value - 0.99 tolerance, measured at the
+    chosen allowance's tightest angles; the whole analysis there (independent) finds no more backlash than the bound,
+    and less than the margin: the value is the smallest to the tolerance."""
+    fa, m = auto.flank_allowance, DESIGN.module
+    assert fa.bound is not None
+    below, bound = fa.bound
+    assert below == pytest.approx(fa.value - 0.99 * ALLOWANCE_TOLERANCE, abs=1e-12)
+    assert bound < fa.margin * m
+    whole = _given(below).meshing.min_backlash
+    assert whole <= bound + 1e-12 and whole < fa.margin * m
+    assert len(fa.tried) == 2  # a far first guess, then one whole analysis just past the root
+
+
+SIXTY_AT_15 = {"drive": {"module": 0.5, "flexspline_teeth": 60, "rigid_teeth": 62},
+               "hob": {"pressure_angle": 15.0}}
+
+
+def test_no_allowance_frees_says_where_and_why():
+    """60/62 at 15 degrees overlaps by 0.033 m in its rear section even at the largest allowance (0.2 m): the
+    error names the section, the flank, the overlap left and the allowance it would need (linear, slope m), and a
+    sweep row of that design carries it as an invalid point."""
+    from gearcad.explore.evaluate import evaluate_point
+
+    with pytest.raises(DesignError) as err:
+        compute_profiles(design_from_dict(SIXTY_AT_15))
+    msg = str(err.value)
+    assert err.value.keys == ("rigid.flank_allowance",)
+    for words in ("largest allowance, 0.2 m", "overlap of 0.03", "rear section", "left flank", "deg from the major",
+                  "grows by 1.000 m per m", "monotone", "would need about 0.23"):
+        assert words in msg, (words, msg)
+    # independent: whole analyses at given allowances find that overlap, there, and the slope the message states
+    overlap = float(msg.split("overlap of ")[1].split(" m")[0])
+    at_limit, at_tenth = (compute_profiles(design_from_dict({**SIXTY_AT_15, "rigid": {"flank_allowance": a}})).meshing
+                          for a in (0.2, 0.1))
+    assert at_limit.min_backlash == pytest.approx(-overlap * 0.5, abs=1e-4 * 0.5)
+    assert at_limit.tightest.section.name == "rear" and at_limit.interference
+    assert (at_limit.min_backlash - at_tenth.min_backlash) / (0.1 * 0.5) == pytest.approx(1.0, abs=1e-3)
+    row = evaluate_point(SIXTY_AT_15, 7, {"hob.pressure_angle": 15.0}).row()
+    assert row["status"] == "invalid" and row["error"] == msg
+

@@ -202,7 +202,8 @@ def test_pitch_error_moves_only_its_tooth(small_profiles):
     # tooth 0 moved counter-clockwise (towards its left flank) by ~delta; every other tooth is untouched
     assert moved.backlash_left[0, 0] - base.backlash_left[0, 0] == pytest.approx(-delta, rel=0.12)
     assert moved.backlash_right[0, 0] - base.backlash_right[0, 0] == pytest.approx(delta, rel=0.12)
-    np.testing.assert_array_equal(moved.backlash_left[:, 1:], base.backlash_left[:, 1:])
+    # to rounding: the nominal drive measures tooth z_f / 2 (the same pose as tooth 0) once, with tooth 0
+    np.testing.assert_allclose(moved.backlash_left[:, 1:], base.backlash_left[:, 1:], rtol=0, atol=1e-12)
 
 
 def test_flank_offsets_of_the_two_parts(small_profiles):

@@ -230,3 +230,70 @@ def test_mirrored_right_flanks_equal_direct_ones(drive, monkeypatch):
     assert np.array_equal(np.isnan(mirrored.backlash_right), np.isnan(direct.backlash_right))
     assert np.nanmax(np.abs(mirrored.backlash_right - direct.backlash_right)) < 1e-9
     assert (mirrored.contact_label == direct.contact_label).all()
+
+
+def test_placements_in_the_same_pose_are_measured_once(drive, monkeypatch):
+    """A two-wave drive places teeth half a turn apart in identical poses: measuring each pose once gives the
+    figures of measuring every placement. Controls: merging by a coarse pose key (0.05) is caught by the same
+    comparison, and a pitch error (no two teeth in the same pose) leaves every placement distinct."""
+    from gearcad.geometry import meshing
+
+    d, ps, dm, _ = drive
+    model = _model(d, ps, dm, ps.rigid_fitted)
+    seen: list[tuple[int, int]] = []
+    distinct = meshing._distinct_placements
+
+    def counting(frames, phase):
+        reps, of = distinct(frames, phase)
+        seen.append((len(phase), len(reps)))
+        return reps, of
+
+    def every(frames, phase):
+        return np.arange(len(phase)), np.arange(len(phase))
+
+    def compare(a, b):
+        worst = 0.0
+        for name in ("backlash_left", "backlash_right", "tip_clearance", "root_clearance", "area"):
+            x, y = getattr(a, name), getattr(b, name)
+            if not np.array_equal(np.isnan(x), np.isnan(y)):
+                return np.inf, -1  # in mesh in one, out of mesh in the other
+            worst = max(worst, float(np.nanmax(np.abs(x - y))))
+        return worst, int((a.contact_label != b.contact_label).sum())
+
+    monkeypatch.setattr(meshing, "_distinct_placements", counting)
+    once = analyse_meshing(model, _omegas(d, 12), TOL, ITOL)
+    assert seen[-1][1] * 2 == seen[-1][0]  # half the placements: z_f = 100 teeth in two waves
+    monkeypatch.setattr(meshing, "_distinct_placements", every)
+    each = analyse_meshing(model, _omegas(d, 12), TOL, ITOL)
+    worst, labels = compare(once, each)
+    assert worst < 1e-9 and labels == 0
+    monkeypatch.setattr(meshing, "_distinct_placements", distinct)
+    monkeypatch.setattr(meshing, "_SAME_POSE", 0.05)  # control: distinct poses merged
+    coarse, _ = compare(analyse_meshing(model, _omegas(d, 12), TOL, ITOL), each)
+    assert coarse > 1e-4
+    monkeypatch.setattr(meshing, "_SAME_POSE", 1e-10)
+    monkeypatch.setattr(meshing, "_distinct_placements", counting)
+    pitch = np.random.default_rng(1).normal(0.0, 1e-5, d.z_f)
+    analyse_meshing(replace(model, pitch_error=pitch), _omegas(d, 12), TOL, ITOL)
+    assert seen[-1][1] == seen[-1][0]
+
+
+def test_backlash_bound_is_an_upper_bound_at_the_tightest_angles(drive):
+    """min_backlash_bound measures only the angles where another analysis found each section's smallest backlash:
+    for the same drive it is that smallest backlash exactly; for the drive with another flank allowance it is at
+    least the whole analysis' smallest (and, for a small change, the same to well under a nanometre)."""
+    from gearcad.geometry.meshing import analyse_drive, drive_meshing_model, min_backlash_bound
+
+    d, ps, _, _ = drive
+    design = ps.design
+    full = analyse_drive(design, ps.flexspline, ps.rigid_fitted)
+    assert min_backlash_bound(drive_meshing_model(design, ps.flexspline, ps.rigid_fitted), full) == pytest.approx(
+        full.min_backlash, abs=1e-12)
+    for change in (-1e-5, 1e-5, 0.02):
+        other = compute_profiles(replace(design, rigid=replace(design.rigid,
+                                                               flank_allowance=design.rigid.flank_allowance + change)))
+        whole = analyse_drive(other.design, other.flexspline, other.rigid_fitted).min_backlash
+        bound = min_backlash_bound(drive_meshing_model(other.design, other.flexspline, other.rigid_fitted), full)
+        assert bound >= whole - 1e-12
+        if abs(change) < 1e-4:
+            assert bound - whole < 1e-6

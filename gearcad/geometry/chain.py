@@ -43,7 +43,7 @@ from gearcad.geometry.generation import (
     trim_inside,
     trim_outside,
 )
-from gearcad.geometry.meshing import MeshingAnalysis, analyse_drive
+from gearcad.geometry.meshing import MeshingAnalysis, analyse_drive, drive_meshing_model, min_backlash_bound
 
 __all__ = ["ConjugatePair", "FlankAllowance", "ProfileSet", "compute_profiles", "conjugate_pair", "fit_frame_offset"]
 
@@ -63,6 +63,10 @@ class FlankAllowance:
         tried: ``(allowance, min_backlash_mm)`` of every evaluation of the search, in order.
         tolerance: the search's bracket width at the end (modules): ``value - tolerance`` leaves
             less than the margin.
+        bound: ``(allowance, backlash_mm)`` where the bracket was closed from below without a whole
+            analysis: ``backlash_mm`` is an upper bound of that allowance's smallest backlash (see
+            :func:`~gearcad.geometry.meshing.min_backlash_bound`), below the margin; None if a
+            whole analysis closed it.
     """
 
     value: float
@@ -71,6 +75,7 @@ class FlankAllowance:
     min_backlash: float
     tried: tuple[tuple[float, float], ...] = ()
     tolerance: float = 0.0
+    bound: tuple[float, float] | None = None
 
 
 @dataclass
@@ -323,35 +328,52 @@ def _auto_flank_allowance(design: DriveDesign) -> ProfileSet:
     cutter and its root following) widens the space by ``a * m`` at the pitch circle on each side,
     so every flank's circumferential backlash, and with it the smallest over the cycle ``b(a)``,
     grows by ``m`` per module: ``f(a) = b(a) - margin * m`` is increasing (the tests sample it).
-    A bracketing search (linear predictions from the slope ``m`` aimed 0.4 tolerance past the
-    root, bisection where a prediction leaves the bracket) ends when the bracket ``[lo, hi]`` with
-    ``f(lo) < 0 <= f(hi)`` is narrower than :data:`ALLOWANCE_TOLERANCE`; the answer is ``hi``, so the
-    margin always holds. With the margin
-    kept, no tooth overlaps a flank (the radial clearances do not depend on the allowance).
+    A bracketing search ends when the bracket ``[lo, hi]`` with ``f(lo) < 0 <= f(hi)`` is narrower
+    than :data:`ALLOWANCE_TOLERANCE`; the answer is ``hi``, so the margin always holds. Each step is
+    a linear prediction from the slope ``m`` aimed half a tolerance past the root (bisection where a
+    prediction leaves the bracket), so a far first guess is followed by an ``hi`` just past the root.
+    That ``hi`` is closed from below without a second whole analysis: at ``hi - 0.99 tolerance`` the
+    placements where ``hi``'s analysis found its smallest backlashes are measured again, an upper
+    bound of the smallest backlash there (:func:`~gearcad.geometry.meshing.min_backlash_bound`);
+    below the margin, it proves ``f(lo) < 0``. Where it is not (the backlash not linear there), the
+    search goes on with whole analyses. With the margin kept, no tooth overlaps a flank (the radial
+    clearances do not depend on the allowance).
 
     Raises:
-        DesignError: (``rigid.flank_allowance``) no allowance up to its maximum is enough, or the
-            search does not close its bracket.
+        DesignError: (``rigid.flank_allowance``) no allowance up to its maximum is enough (the message
+            says where the overlap remains), or the search does not close its bracket.
     """
     m = design.module
     margin = design.meshing.allowance_margin
     limit = next(f.metadata["maximum"] for f in fields(design.rigid) if f.name == "flank_allowance")
     tried: list[tuple[float, float]] = []
-    results: dict[float, ProfileSet] = {}
-    pair = conjugate_pair(design)  # steps 1 and 2 do not depend on the allowance
+    results: dict[float, tuple[ProfileSet, MeshingAnalysis]] = {}
+    pair = conjugate_pair(design)  # steps 1 and 2 do not depend on the allowance, nor does the fit (step 3)
+    fit = _fit_theoretical(design, pair)
+
+    def profiles(a: float) -> ProfileSet:
+        return _profiles(_with_allowance(design, a), pair, fit)
 
     def excess(a: float) -> float:
-        ps = _profiles(_with_allowance(design, a), pair)
+        ps = profiles(a)
         # the allowance shapes the fitted rigid spline: that is the one searched, whichever meshing.rigid_profile says
         an = analyse_drive(ps.design, ps.flexspline, ps.rigid_fitted)
         if design.meshing.rigid_profile == "fitted":
             ps.__dict__["meshing"] = an  # the cached ProfileSet.meshing: the analysis is not run again
-        results[a] = ps
+        results[a] = ps, an
         tried.append((a, an.min_backlash))
         return an.min_backlash - margin * m
 
+    def bound_below(a: float) -> tuple[float, float]:
+        """An allowance just under ``a`` and an upper bound of its smallest backlash (mm)."""
+        x = max(a - 0.99 * ALLOWANCE_TOLERANCE, 0.0)
+        ps = profiles(x)
+        model = drive_meshing_model(ps.design, ps.flexspline, ps.rigid_fitted)
+        return x, min_backlash_bound(model, results[a][1])
+
     lo: tuple[float, float] | None = None
     hi: tuple[float, float] | None = None
+    bound: tuple[float, float] | None = None
     x = _ALLOWANCE_START
     for _ in range(40):
         fx = excess(x)
@@ -361,38 +383,76 @@ def _auto_flank_allowance(design: DriveDesign) -> ProfileSet:
             lo = (x, fx)
         if hi is not None and (hi[0] <= 0.0 or (lo is not None and hi[0] - lo[0] <= ALLOWANCE_TOLERANCE)):
             break
-        # the linear prediction from the last point (slope m), 0.4 tolerance past the root, kept
-        # strictly inside the bracket (bisection where the prediction leaves it)
-        x = x - fx / m + (0.4 if fx < 0 else -0.4) * ALLOWANCE_TOLERANCE
+        aim = 0.5
+        if fx >= 0 and fx <= 2.0 * ALLOWANCE_TOLERANCE * m:  # an hi just past the root: close it from below
+            xb, b = bound_below(x)
+            if b < margin * m:
+                bound, lo = (xb, b), (xb, b - margin * m)
+                break
+            aim = -0.4  # not linear here: a whole analysis below the root
+        # the linear prediction from the last point (slope m), kept strictly inside the bracket (bisection
+        # where the prediction leaves it)
+        x = x - fx / m + aim * ALLOWANCE_TOLERANCE
         if lo is not None and hi is not None and not lo[0] < x < hi[0]:
             x = 0.5 * (lo[0] + hi[0])
         elif hi is None and lo is not None and lo[0] >= limit:
-            raise DesignError("rigid.flank_allowance", f"auto: even {limit} m leaves {lo[1] / m + margin:.4f} m of "
-                              f"backlash, less than the margin meshing.allowance_margin = {margin} m")
+            raise DesignError("rigid.flank_allowance", _no_allowance_frees(*results[lo[0]], margin, tried))
         x = min(max(x, 0.0), limit)
     else:
         raise DesignError("rigid.flank_allowance", f"auto: the allowance search did not converge (tried {tried})")
-    ps = results[hi[0]]
+    assert hi is not None  # every break above has one
+    ps = results[hi[0]][0]
     ps.flank_allowance = FlankAllowance(hi[0], True, margin, hi[1] + margin * m, tuple(tried),
-                                        0.0 if lo is None else hi[0] - lo[0])
+                                        0.0 if lo is None else hi[0] - lo[0], bound)
     return ps
 
 
-def _profiles(design: DriveDesign, pair: ConjugatePair | None = None) -> ProfileSet:
-    """The whole 2D chain for a design with a given (numeric) flank allowance (``pair``: steps 1 and 2, if known)."""
+def _no_allowance_frees(ps: ProfileSet, an: MeshingAnalysis, margin: float, tried: list[tuple[float, float]]) -> str:
+    """Why even the largest allowance is not enough (``an``: the analysis at it): where the smallest backlash
+    remains, and what it would need."""
+    m = ps.design.module
+    limit = float(ps.design.rigid.flank_allowance)
+    worst = an.tightest
+    at = worst.min_backlash_at
+    b = worst.min_backlash
+    where = ""
+    if at is not None:
+        sweep = an.sweeps[worst.section.name]
+        k = int(np.argmin(np.abs(sweep.omega - at.omega)))
+        left = sweep.backlash_left[k, at.tooth]
+        flank = "left" if np.nan_to_num(left, nan=np.inf) <= np.nan_to_num(sweep.backlash_right[k, at.tooth],
+                                                                            nan=np.inf) else "right"
+        labels = [str(x[k, at.tooth]) for x in (sweep.contact_label, sweep.rigid_label)]
+        touch = f" (flexspline {labels[0]} against rigid {labels[1]})" if all(labels) else ""
+        where = (f" on the {flank} flank{touch} in the {worst.section.name} section, tooth {at.tooth} at "
+                 f"{np.degrees(at.from_major_axis):.1f} deg from the major axis")
+    state = (f"an overlap of {-b / m:.4f} m ({-b * 1e3:.1f} um)" if b < 0 else
+             f"a backlash of {b / m:.4f} m, less than meshing.allowance_margin = {margin} m")
+    (a0, b0), (a1, b1) = tried[0], tried[-1]
+    slope = (b1 - b0) / ((a1 - a0) * m) if a1 != a0 else float("nan")
+    need = limit + (margin * m - b) / m
+    return (f"auto: even the largest allowance, {limit:g} m, leaves {state}{where}; the smallest backlash grows by "
+            f"{slope:.3f} m per m of allowance (measured between {a0:g} m and {a1:g} m: monotone), so this design "
+            f"would need about {need:.4f} m, beyond the maximum {limit:g} m (change the teeth, e.g. a larger "
+            "hob.pressure_angle, or set rigid.flank_allowance to a number and accept the overlap)")
+
+
+@dataclass(frozen=True)
+class _TheoreticalFit:
+    """Step 3's results: the CTC fit, the points it fitted (fit frame) and the theoretical flank's figures."""
+
+    fit: CTCFit
+    points: np.ndarray
+    theoretical: dict[str, float]
+
+
+def _fit_theoretical(design: DriveDesign, pair: ConjugatePair) -> _TheoreticalFit:
+    """Step 3: the least-squares CTC fit of the theoretical rigid spline (it does not depend on the allowance)."""
     m = design.module
     npts = design.sampling.points_per_flank
     rack = design.rack
-    pair = pair or conjugate_pair(design)
-    flexspline, flex_gen_half, rigid_half = pair.flexspline, pair.flexspline_generating_half, pair.rigid_half
-    rigid_theoretical, undercuts = pair.rigid_theoretical, pair.undercuts
-    r_tip_c = design.rigid_tip_radius
-    mid_tooth = np.pi / 2 + np.pi / design.z_c
-    start = r_tip_c * np.array([np.cos(mid_tooth), np.sin(mid_tooth)])
-
-    # --- 3. least-squares CTC fit ------------------------------------------
     offset = fit_frame_offset(design)
-    pts, labels = _sample_labels(rigid_half, _CTC_LABELS, npts)
+    pts, labels = _sample_labels(pair.rigid_half, _CTC_LABELS, npts)
     for lab, keys, what in (
         ("tip_arc", ("rigid.addendum", "hob.tip_tangent_height"),
          "tip circle cuts off the conjugate of the hob's tip arc"),
@@ -407,12 +467,33 @@ def _profiles(design: DriveDesign, pair: ConjugatePair | None = None) -> Profile
     initial = np.array([hob_q["rho_f"], hob_q["l_f"], hob_q["e_f"], hob_q["rho_a"], hob_q["l_a"], hob_q["e_a"]])
     a = rack.pressure_angle
     fit = fit_ctc(pts_fit, m, initial, np.array([np.cos(a), -np.sin(a)]))
-    curve = fit.curve
 
-    theoretical = {"pressure_angle": _pressure_angle_at(rigid_half, design.rigid_pitch_radius)}
+    theoretical = {"pressure_angle": _pressure_angle_at(pair.rigid_half, design.rigid_pitch_radius)}
     for lab, key in (("tip_arc", "tip_radius"), ("root_arc", "root_radius")):
         sel = pts[labels == lab]
         theoretical[key] = kasa_circle(sel)[1] if len(sel) >= 5 else float("nan")
+    return _TheoreticalFit(fit, pts_fit, theoretical)
+
+
+def _profiles(design: DriveDesign, pair: ConjugatePair | None = None,
+              fitted: _TheoreticalFit | None = None) -> ProfileSet:
+    """The whole 2D chain for a design with a given (numeric) flank allowance (``pair``: steps 1 and 2,
+    ``fitted``: step 3, if known)."""
+    m = design.module
+    npts = design.sampling.points_per_flank
+    rack = design.rack
+    pair = pair or conjugate_pair(design)
+    flexspline, flex_gen_half = pair.flexspline, pair.flexspline_generating_half
+    rigid_theoretical, undercuts = pair.rigid_theoretical, dict(pair.undercuts)
+    r_tip_c = design.rigid_tip_radius
+    mid_tooth = np.pi / 2 + np.pi / design.z_c
+    start = r_tip_c * np.array([np.cos(mid_tooth), np.sin(mid_tooth)])
+
+    # --- 3. least-squares CTC fit ------------------------------------------
+    fitted = fitted or _fit_theoretical(design, pair)
+    fit, pts_fit, theoretical = fitted.fit, fitted.points, dict(fitted.theoretical)
+    offset = fit_frame_offset(design)
+    curve = fit.curve
 
     # --- 4. fitted ring and the pinion cutter --------------------------------
     # The flank allowance turns the left flank of the space to the left (and, mirrored, the right one to the

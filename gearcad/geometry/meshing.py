@@ -71,6 +71,7 @@ __all__ = [
     "analyse_meshing",
     "analyse_sections",
     "drive_meshing_model",
+    "min_backlash_bound",
     "summarise",
 ]
 
@@ -329,6 +330,42 @@ class _Frames:
         return np.stack([ca * pts[:, 0] - sa * pts[:, 1] + o[:, 0:1],
                          sa * pts[:, 0] + ca * pts[:, 1] + o[:, 1:2]], axis=-1)
 
+    def subset(self, rows: np.ndarray) -> _Frames:
+        """The placements ``rows`` only."""
+        return _Frames(self.angle[rows], self.offset[rows], self.q[rows], self.offset_sq[rows])
+
+
+# Placements whose poses relative to their tooth spaces agree to this (rad, and mm for the offset) are measured
+# once: the gap differs by at most ~ r * 1e-10 mm between them, far below every tolerance of the analysis.
+_SAME_POSE = 1e-10
+
+
+def _distinct_placements(frames: _Frames, phase: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Representative placements and, per placement, the index of its representative among them.
+
+    Every measured figure of a placement is a function of its pose relative to the tooth space it sits
+    in (``frames``). With ``waves`` symmetric waves and ``z_f`` and ``z_c - z_f`` multiples of ``waves``,
+    the teeth ``2 pi / waves`` of phase apart sit in identical poses (half the placements of the usual
+    two-wave drive): those are measured once. The representative of a group is the placement of the
+    smallest ``|phase|``, so that a representative's mirror image (phase ``-phi``, see
+    :func:`_mirror_rows`) is a representative too. Placements that only happen to agree (a tolerance
+    sample's pitch errors, a centre offset) are merged all the same, which is exact to ``_SAME_POSE``.
+    """
+    key = np.round(np.column_stack([frames.angle, frames.q]) / _SAME_POSE).astype(np.int64)
+    order = np.lexsort((np.abs(phase), key[:, 2], key[:, 1], key[:, 0]))
+    ranked = key[order]
+    first = np.ones(len(order), dtype=bool)
+    first[1:] = np.any(ranked[1:] != ranked[:-1], axis=1)
+    group = np.cumsum(first) - 1
+    reps = order[first]
+    inverse = np.empty(len(order), dtype=np.int64)
+    inverse[order] = group
+    # representatives in placement order (the measured arrays then follow the placements' order)
+    by_place = np.argsort(reps, kind="stable")
+    rank = np.empty_like(by_place)
+    rank[by_place] = np.arange(len(by_place))
+    return reps[by_place], rank[inverse]
+
 
 @dataclass(frozen=True)
 class _FlankGap:
@@ -536,15 +573,19 @@ def analyse_meshing(model: MeshingModel, omegas: np.ndarray, contact_tolerance: 
     # the rigid space each tooth sits in, and the pose relative to that space
     axis = P.apply(np.array([[0.0, model.deformation.r_m]]))[:, 0]
     turn = -np.round(polar_angle(axis) / model.pitch_angle) * model.pitch_angle
-    frames = _Frames.of(_wrap(P.angle + turn), rotate(P.offset, turn))
+    all_frames = _Frames.of(_wrap(P.angle + turn), rotate(P.offset, turn))
     rt, rr_ = model.r_tip, model.r_root
-    every = np.arange(len(ia))
+    # measured once per distinct pose (see _distinct_placements), then given to every placement of that pose
+    reps, of = _distinct_placements(all_frames, phase[ia, iz])
+    frames = all_frames.subset(reps)
+    every = np.arange(len(reps))
 
-    left, right = _both_flanks(model, frames, phase[ia, iz], contact_tolerance, coarse_step)
-    (gl, ll, rl), (gr, lr, rrl) = left, right
+    left, right = _both_flanks(model, frames, phase[ia, iz][reps], contact_tolerance, coarse_step)
+    gl, ll, rl = (x[of] for x in left)
+    gr, lr, rrl = (x[of] for x in right)
     bl[ia, iz], br[ia, iz] = gl, gr
-    tipc[ia, iz] = rr_ - frames.max_radius(model.tip_land, every)
-    rootc[ia, iz] = rt - frames.max_radius(model.root_land, every)
+    tipc[ia, iz] = (rr_ - frames.max_radius(model.tip_land, every))[of]
+    rootc[ia, iz] = (rt - frames.max_radius(model.root_land, every))[of]
     left_tight = np.nan_to_num(gl, nan=np.inf) <= np.nan_to_num(gr, nan=np.inf)
     gmin = np.fmin(gl, gr)
     contact = np.isfinite(gmin) & (gmin <= contact_tolerance)
@@ -559,13 +600,14 @@ def analyse_meshing(model: MeshingModel, omegas: np.ndarray, contact_tolerance: 
     rigid = model.rigid_material()
     if cand.any():
         sel = np.nonzero(cand)[0]
-        polys = shapely.polygons(frames.place(poly_local, sel))
-        area[ia[sel], iz[sel]] = shapely.area(shapely.intersection(polys, rigid))
+        distinct, back = np.unique(of[sel], return_inverse=True)
+        polys = shapely.polygons(frames.place(poly_local, distinct))
+        area[ia[sel], iz[sel]] = shapely.area(shapely.intersection(polys, rigid))[back]
     touching = contact & ~cand
     if touching.any():
         # shortest distance of the tightest touching tooth (normal clearance, polygon exact)
         e = np.nonzero(touching)[0][np.argmin(gmin[touching])]
-        poly = shapely.Polygon(frames.place(poly_local, np.array([e]))[0])
+        poly = shapely.Polygon(all_frames.place(poly_local, np.array([e]))[0])
         normal = NormalClearance(int(iz[e]), float(omegas[ia[e]]), float(gmin[e]), float(shapely.distance(poly, rigid)),
                                  float(poly.intersection(rigid).area))
     return SweepResult(omegas, phase, bl, br, tipc, rootc, area, clab, rlab, contact_tolerance, normal, model.waves)
@@ -754,6 +796,28 @@ def analyse_sections(model: MeshingModel, cup: CupSections, angles: int, contact
         summaries.append(summarise(res, model.z_f, section))
     return MeshingAnalysis(model, cup, tuple(summaries), sweeps, float(contact_tolerance),
                            float(interference_tolerance))
+
+
+def min_backlash_bound(model: MeshingModel, like: MeshingAnalysis) -> float:
+    """An upper bound of the smallest backlash :func:`analyse_sections` would find for ``model`` (mm), cheaply.
+
+    Each section is measured at one wave-generator angle only: the angle at which ``like`` (the
+    analysis of a drive with the same sections, angles and tolerances, e.g. the same drive with
+    another flank allowance) found that section's smallest backlash. A placement's figures do not
+    depend on the other placements analysed with it, so the smallest over these placements is at
+    least the smallest over the whole cycle. NaN if no tooth at those angles reaches into the ring.
+    """
+    smallest = np.inf
+    for summary in like.sections:
+        if summary.min_backlash_at is None:
+            continue
+        res = analyse_meshing(model.with_deformation(model.deformation.scaled(summary.section.scale)),
+                              np.array([summary.min_backlash_at.omega]), like.contact_tolerance,
+                              like.interference_tolerance)
+        b = res.backlash
+        if np.isfinite(b).any():
+            smallest = min(smallest, float(np.nanmin(b)))
+    return smallest if np.isfinite(smallest) else float("nan")
 
 
 def drive_meshing_model(design: DriveDesign, flexspline: Profile, rigid: Profile,

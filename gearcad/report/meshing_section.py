@@ -142,6 +142,10 @@ def allowance_report(ps: ProfileSet, an: MeshingAnalysis) -> dict[str, Any]:
                         "(the smallest backlash grows by m per module of allowance)",
                 "bracket_m": fa.tolerance,
                 "tried": [{"allowance_m": a, "min_backlash_mm": b} for a, b in fa.tried],
+                "closed_below_by": None if fa.bound is None else {
+                    "allowance_m": fa.bound[0], "min_backlash_at_most_mm": fa.bound[1],
+                    "what": "the angles of the chosen allowance's smallest backlash, measured again at this "
+                            "allowance: an upper bound of its smallest backlash, below the margin"},
             },
         })
     return out
