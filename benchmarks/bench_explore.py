@@ -1,18 +1,21 @@
 """Benchmark of design exploration (issue 16): one sweep point, Dask's task overhead, 1 -> 2 worker scaling,
-a large sweep, and a projection for a cluster.
+a large sweep, rated tolerance samples, and a projection for a cluster.
 
-* one point of 200/202 (m 0.5): the 2D chain + the meshing analysis (180 angles, 3 sections), no CAD;
-  target <= 0.5 s;
+* one point of 200/202 (m 0.5): the 2D chain + the meshing analysis (180 angles, 3 sections) + the rating, no
+  CAD, with ``rigid.flank_allowance = "auto"`` (the default: the search runs two analyses and a bound) and with
+  a given allowance (one analysis); target <= 0.5 s;
 * Dask's own cost per task (an empty task through the embedded local cluster) against a batch of points;
   target: task overhead < 5 % of the work;
-* the same LHS sweep of 200/202 designs on 1 and on 2 local workers: points per second, the scaling, and
-  the measured overhead (1 - point compute time / (wall x workers): Dask, transfer and the idle tail);
+* the same LHS sweep of 200/202 designs (auto allowance) on 1 and on 2 local workers: points per second, the
+  scaling, and the measured overhead (1 - point compute time / (wall x workers): Dask, transfer, idle tail);
 * ``--points 1000``: the large sweep; target <= 10 min wall on 2 workers;
+* a rated tolerance study of 200/202 on 2 workers: samples per second;
 * the projection for a cluster: the points per second per worker, times the workers.
 
-Every figure depends on the machine's load: say how loaded it was when quoting them.
+Every figure depends on the machine's load: the table gives the load average at the start and the end, and
+CPU seconds beside wall seconds (CPU time is what a point costs on a core of its own).
 
-Run:  .venv/bin/python benchmarks/bench_explore.py [--points 24] [--scaling-points 12] [--skip-scaling]
+Run:  .venv/bin/python benchmarks/bench_explore.py [--points 24] [--scaling-points 12] [--samples 8] [--skip-scaling]
 """
 
 from __future__ import annotations
@@ -23,19 +26,23 @@ import os
 import statistics
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
+from gearcad.config import design_from_dict
 from gearcad.design import DriveDesign, DriveInputs
 from gearcad.explore.cluster import ClusterOptions, dask_client, run_tasks
 from gearcad.explore.evaluate import evaluate_design
 from gearcad.explore.spec import parse_sweep
 from gearcad.explore.sweep import MAX_BATCH, SweepRun, run_sweep
+from gearcad.explore.tolerance import run_tolerance
 from gearcad.geometry.chain import compute_profiles
 
 ROOT = Path(__file__).resolve().parents[1]
+# the flank allowance is left to "auto" (the default): every point runs the allowance search
 AXES = [{"key": "hob.pressure_angle", "min": 18.0, "max": 22.0},
         {"key": "drive.deformation_coefficient", "min": 0.95, "max": 1.05},
-        {"key": "rigid.flank_allowance", "min": 0.0, "max": 0.03}]
+        {"key": "hob.tip_radius", "min": 1.2, "max": 1.4}]
 
 
 def _median(fn, repeat: int = 3) -> float:
@@ -47,15 +54,21 @@ def _median(fn, repeat: int = 3) -> float:
     return statistics.median(runs)
 
 
-def bench_point() -> dict[str, float]:
-    d = DriveDesign(drive=DriveInputs(module=0.5, flexspline_teeth=200, rigid_teeth=202))
+def bench_point(allowance: float | str) -> dict[str, float]:
+    """One 200/202 sweep point: the chain (with the allowance search), the rating, both; wall and CPU seconds."""
+    base = DriveDesign(drive=DriveInputs(module=0.5, flexspline_teeth=200, rigid_teeth=202))
+    d = replace(base, rigid=replace(base.rigid, flank_allowance=allowance))
     evaluate_design(d)  # warm imports
-    chain = _median(lambda: compute_profiles(d))
-    point = _median(lambda: evaluate_design(d))  # a fresh chain, its meshing analysis and rating: a sweep point
     c0 = time.process_time()
-    evaluate_design(d)
-    return {"chain_s": chain, "meshing_and_rating_s": point - chain, "point_s": point,
-            "point_cpu_s": time.process_time() - c0}
+    chain = _median(lambda: compute_profiles(d).meshing)  # the chain and the analyses the search needs
+    chain_cpu = (time.process_time() - c0) / 3
+    ps = compute_profiles(d)
+    c0 = time.process_time()
+    point = _median(lambda: evaluate_design(d))  # a fresh chain, its meshing analysis and rating: a sweep point
+    point_cpu = (time.process_time() - c0) / 3
+    analyses = len(ps.flank_allowance.tried) if ps.flank_allowance else 1
+    return {"chain_and_meshing_s": chain, "chain_and_meshing_cpu_s": chain_cpu, "analyses": analyses,
+            "rating_s": point - chain, "point_s": point, "point_cpu_s": point_cpu}
 
 
 def _noop(i: int) -> int:
@@ -77,6 +90,16 @@ def sweep(points: int, workers: int, folder: Path) -> SweepRun:
     return run_sweep(spec, folder / f"out-{points}-{workers}", ClusterOptions(workers=workers), force=True)
 
 
+def tolerance(samples: int, folder: Path) -> dict[str, float]:
+    """A rated tolerance study of 200/202 on 2 local workers."""
+    config = {"drive": {"module": 0.5, "flexspline_teeth": 200, "rigid_teeth": 202}}
+    study = run_tolerance(design_from_dict(config), config, "bench", samples, folder / "tolerance",
+                          ClusterOptions(workers=2), force=True)
+    rated = sum(1 for r in study.rows() if r["rated_torque_nm"] is not None)
+    return {"samples": samples, "wall_s": study.wall_seconds, "samples_per_s": samples / study.wall_seconds,
+            "mean_sample_s": sum(x.seconds for x in study.samples) / samples, "rated": rated}
+
+
 def _row(run: SweepRun) -> dict[str, float]:
     return {"points": len(run.rows), "workers": run.worker_count, "wall_s": run.wall_seconds,
             "points_per_s": run.computed / run.wall_seconds, "mean_point_s": run.point_seconds / max(1, run.computed),
@@ -88,14 +111,19 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--points", type=int, default=24, help="points of the large sweep on 2 workers (1000: the target)")
     ap.add_argument("--scaling-points", type=int, default=12, help="points of the 1 -> 2 worker comparison")
+    ap.add_argument("--samples", type=int, default=8, help="samples of the rated tolerance study (0: none)")
     ap.add_argument("--skip-scaling", action="store_true")
     ap.add_argument("--json", type=Path, default=None)
     args = ap.parse_args()
     out: dict = {"load_average_at_start": os.getloadavg()}
-    p = bench_point()
-    out["point"] = p
-    print(f"one point 200/202: chain {p['chain_s']:.3f} s + meshing and rating {p['meshing_and_rating_s']:.3f} s = "
-          f"{p['point_s']:.3f} s wall, {p['point_cpu_s']:.3f} s CPU (target 0.5 s)", flush=True)
+    print(f"{'one point 200/202':<34}{'analyses':>9}{'chain+mesh s':>13}{'CPU s':>8}{'rating s':>10}{'point s':>9}"
+          f"{'CPU s':>8}", flush=True)
+    for label, allowance in (("auto allowance (default)", "auto"), ("given allowance 0.01 m", 0.01)):
+        p = bench_point(allowance)
+        out[f"point_{allowance}"] = p
+        print(f"{label:<34}{p['analyses']:>9}{p['chain_and_meshing_s']:>13.3f}{p['chain_and_meshing_cpu_s']:>8.3f}"
+              f"{p['rating_s']:>10.3f}{p['point_s']:>9.3f}{p['point_cpu_s']:>8.3f}  (target 0.5 s)", flush=True)
+    p = out["point_auto"]
     per_task = bench_task_overhead()
     out["dask_seconds_per_task"] = per_task
     print(f"Dask, empty task: {per_task * 1e3:.1f} ms per task = {100 * per_task / p['point_s']:.2f} % of one point, "
@@ -119,9 +147,15 @@ def main() -> None:
         big = _row(sweep(args.points, 2, folder))
         rows.append({"sweep": "large", **big})
         print(f"{'large':<22}{big['points']:>7}{big['workers']:>8}{big['wall_s']:>9.1f}{big['points_per_s']:>10.3f}"
-              f"{big['mean_point_s']:>9.3f}{big['mean_point_cpu_s']:>9.3f}{100 * big['overhead']:>9.1f}%  (1000 points: "
-              "target <= 600 s)", flush=True)
+              f"{big['mean_point_s']:>9.3f}{big['mean_point_cpu_s']:>9.3f}{100 * big['overhead']:>9.1f}%  "
+              "(1000 points: target <= 600 s)", flush=True)
         out["sweeps"] = rows
+        if args.samples:
+            t = tolerance(args.samples, folder)
+            out["tolerance"] = t
+            print(f"rated tolerance study 200/202, 2 workers: {t['samples']} samples ({t['rated']} rated) in "
+                  f"{t['wall_s']:.1f} s = {t['samples_per_s']:.3f} samples/s, {t['mean_sample_s']:.3f} s per sample",
+                  flush=True)
     per_worker = big["points_per_s"] / big["workers"]
     # on cores of their own the workers run at their CPU time per point (plus the measured overhead)
     dedicated = (1.0 - big["overhead"]) / big["mean_point_cpu_s"]

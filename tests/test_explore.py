@@ -234,3 +234,32 @@ def test_as_made_model_carries_every_error(small_profiles):
     gap = shapely.distance(shapely.points(model.flank), outline)
     np.testing.assert_allclose(gap, abs(draw.flexspline_flank_mm), rtol=0.01)
     assert draw.flexspline_flank_mm != 0
+
+
+def test_tolerance_samples_are_rated(small_profiles):
+    """A sample row carries the rating like a sweep row: the nominal sample (no errors) rates as the sweep point of
+    the same design; a larger w0 bends the rim harder, so the smallest safety factor (the rim's root, at
+    load.torque = 0) drops, and a smaller w0 raises it (control: a rating that ignored the sample's deformation
+    would give the nominal factor for all three)."""
+    import json
+    from dataclasses import replace
+
+    from gearcad.explore.evaluate import evaluate_profiles
+    from gearcad.explore.tolerance import ErrorDraw, evaluate_samples
+
+    ps = small_profiles
+    d = ps.design
+    nominal = evaluate_samples(json.dumps(SMALL, sort_keys=True), [None]).results[0].row()
+    point = evaluate_point(SMALL, 0, {}).row()
+    for key in ("rated_torque_nm", "rated_torque_fatigue_nm", "rated_torque_contact_nm", "min_safety_factor",
+                "governing", "meets_targets"):
+        assert nominal[key] == point[key] and nominal[key] is not None, key
+    factor = {}
+    for scale in (0.9, 1.0, 1.1):
+        draw = replace(ErrorDraw(0), w0_mm=(scale - 1.0) * d.w0)
+        figures = evaluate_profiles(ps, as_made_model(ps, draw))
+        assert figures.rating_error == "" and figures.rated_torque_nm is not None
+        assert figures.governing == "root_front"
+        factor[scale] = figures.min_safety_factor
+    assert factor[0.9] > factor[1.0] * 1.05 and factor[1.0] > factor[1.1] * 1.05
+    assert factor[1.0] == pytest.approx(nominal["min_safety_factor"], rel=1e-12)

@@ -277,7 +277,7 @@ def test_tolerance_study_equals_its_samples_evaluated_without_dask(work, cluster
     assert same_rows([study.nominal_row()], [direct[0].row()])
     s = json.loads((work / "tol" / "tolerance.json").read_text(encoding="utf-8"))
     assert s["samples"] == 3 and 0 <= s["interference_probability"] <= 1
-    assert (work / "tol" / "tolerance.html").read_text(encoding="utf-8").count("data:image/png;base64,") == 3
+    assert (work / "tol" / "tolerance.html").read_text(encoding="utf-8").count("data:image/png;base64,") == 5
 
 
 # ---------------------------------------------------------------------------

@@ -177,6 +177,10 @@ def write_tolerance_html(study: ToleranceStudy, folder: Path) -> Path:
         ["95 % interval of that probability (Wilson)",
          f"{_fmt(s['interference_ci95'][0])} – {_fmt(s['interference_ci95'][1])}"],
         ["probability of a cycle angle with no tooth in contact", s["no_contact_probability"]],
+        [f"probability of meeting the rating targets at load.torque = {_fmt(s['load_torque_nm'])} N·m "
+         f"({s['rated_samples']} samples rated)", s["meets_targets_probability"]],
+        ["95 % interval of that probability (Wilson)",
+         f"{_fmt(s['meets_targets_ci95'][0])} – {_fmt(s['meets_targets_ci95'][1])}"],
     ]))
     rows = study.rows()
     nominal = study.nominal_row()
@@ -185,9 +189,13 @@ def write_tolerance_html(study: ToleranceStudy, folder: Path) -> Path:
              _histogram(_numeric(rows, "max_interference_mm2"), "max interference (mm²)",
                         nominal.get("max_interference_mm2")),
              _histogram(_numeric(rows, "teeth_in_contact"), "teeth in contact (fewest over the cycle)",
-                        nominal.get("teeth_in_contact"))]
+                        nominal.get("teeth_in_contact")),
+             _histogram(_numeric(rows, "rated_torque_nm"), "rated torque (N·m)", nominal.get("rated_torque_nm")),
+             _histogram(_numeric(rows, "min_safety_factor"), "smallest safety factor at load.torque",
+                        nominal.get("min_safety_factor"))]
     out = folder / "tolerance.html"
     out.write_text(_page(f"gearcad tolerance study — {study.name}",
-                         f"{s['samples']} Monte Carlo samples, seed {s['seed']}; lengths in mm.", body),
+                         f"{s['samples']} Monte Carlo samples, seed {s['seed']}; lengths in mm, torques in N·m.",
+                         body),
                    encoding="utf-8")
     return out

@@ -1,8 +1,13 @@
 """``gearcad tolerance``: Monte Carlo over manufacturing and assembly errors, on Dask.
 
 Each sample is one as-made drive, analysed by the 2D meshing analysis (one
-meshing cycle, the cup's three sections) like the nominal design. The
-errors (``[tolerance]`` of the config, every one normal, independent):
+meshing cycle, the cup's three sections) and rated (rated torque, safety
+factors at ``load.torque``) like the nominal design and a sweep point. The
+rating takes the sample's deformation (its w0), its flank offsets and its
+backlash map (centre offset and pitch errors included); the contact points
+(for the Hertz radii) on the as-made profiles are located without the centre
+offset. The errors
+(``[tolerance]`` of the config, every one normal, independent):
 
 * **w0**: the wave generator's radial deformation is ``w0 + e``,
   ``e ~ N(0, w0_std)`` (cam and bearing size).
@@ -66,7 +71,10 @@ __all__ = ["ErrorDraw", "SampleResult", "ToleranceStudy", "as_made_model", "draw
 
 # the figures whose distributions the study reports
 QUANTITIES = ("min_backlash_mm", "max_interference_mm2", "teeth_in_contact", "contact_fraction",
-              "min_tip_clearance_mm", "min_root_clearance_mm")
+              "min_tip_clearance_mm", "min_root_clearance_mm", "rated_torque_nm", "rated_torque_fatigue_nm",
+              "rated_torque_contact_nm", "min_safety_factor")
+# the rating's other columns of a sample row
+RATING = ("governing", "meets_targets", "rating_error")
 
 
 @dataclass(frozen=True)
@@ -148,7 +156,7 @@ class SampleResult:
             "error": self.error,
         }
         figs = asdict(self.figures) if self.figures is not None else {}
-        out.update({k: figs.get(k) for k in ("interference", *QUANTITIES)})
+        out.update({k: figs.get(k) for k in ("interference", *QUANTITIES, *RATING)})
         return out
 
 
@@ -167,7 +175,7 @@ def evaluate_samples(config_json: str, indices: list[int | None]) -> BatchResult
         t1 = time.perf_counter()
         draw = draw_errors(ps.design, index)
         try:
-            res = SampleResult(draw, "ok", "", evaluate_profiles(ps, as_made_model(ps, draw), rating=False))
+            res = SampleResult(draw, "ok", "", evaluate_profiles(ps, as_made_model(ps, draw)))
         except (DesignError, GeometryError, ValueError) as exc:
             res = SampleResult(draw, "failed", str(exc))
         out.append(SampleResult(res.draw, res.status, res.error, res.figures, time.perf_counter() - t1))
@@ -235,6 +243,8 @@ class ToleranceStudy:
                              "p95": float(np.percentile(v, 95)), "min": float(v.min()), "max": float(v.max())}
         hits = sum(1 for r in ok if r["interference"])
         no_contact = sum(1 for r in ok if r["teeth_in_contact"] == 0)
+        rated = [r for r in ok if r["meets_targets"] is not None]
+        meets = sum(1 for r in rated if r["meets_targets"])
         return {
             "name": self.name,
             "samples": len(rows),
@@ -243,6 +253,10 @@ class ToleranceStudy:
             "interference_probability": hits / len(ok) if ok else math.nan,
             "interference_ci95": list(_wilson(hits, len(ok))),
             "no_contact_probability": no_contact / len(ok) if ok else math.nan,
+            "rated_samples": len(rated),
+            "meets_targets_probability": meets / len(rated) if rated else math.nan,
+            "meets_targets_ci95": list(_wilson(meets, len(rated))),
+            "load_torque_nm": self.design.load.torque,
             "quantities": quantities,
             "nominal": nominal,
             "distributions": self.distributions(),
