@@ -22,9 +22,11 @@ from gearcad.geometry.curves import ArcSegment, Profile
 from gearcad.geometry.kinematics import CosineDeformation, EllipticalDeformation
 from gearcad.rating.contact import flank_table, hertz_line_contact
 from gearcad.rating.deformation import rim_stress
+from gearcad.rating.drive import rating_setup
 from gearcad.rating.load_sharing import share_load
 from gearcad.rating.materials import builtin_materials, equivalent_modulus
-from gearcad.rating.root import rim_notch_factor, root_geometry
+from gearcad.rating.rate import DriveRating
+from gearcad.rating.root import notch_sensitivity, rim_root_factor, root_geometry
 from gearcad.report.rating_section import rate
 
 ANGLES = 24  # wave-generator angles of the test sweeps (the build uses the design's 180)
@@ -129,20 +131,39 @@ def test_root_geometry_of_a_ctc_given_tooth():
     sharp = replace(rounded, flexspline_ctc=replace(rounded.flexspline_ctc, root_edge_radius=0.0))
     g0 = root_geometry(compute_profiles(sharp).flexspline, sharp.flexspline_pitch_radius)
     assert g0.min_fillet_radius == 0.0
-    kt, in_range = rim_notch_factor(sharp.dimensions.flexspline.rim_thickness, g0.tooth_height, g0.min_fillet_radius)
-    assert not in_range and kt > 3.0
+    f0 = rim_root_factor(compute_profiles(sharp).flexspline, g0, sharp.dimensions.flexspline.rim_thickness,
+                         sharp.flexspline_pitch_radius, sharp.rack.pressure_angle)
+    assert not f0.in_range and f0.kt > 3.0
 
 
 def test_root_factor_follows_the_fillet(default_design):
-    """Peterson's factor from the measured root: the rounded hob (default) against a sharper rounding."""
+    """The calibrated factor from the measured root: the rounded hob (default) against a sharper rounding."""
     sharp = replace(default_design, hob=replace(default_design.hob, tip_edge_radius=0.15))
     factors = []
     for d in (default_design, sharp):
         g = root_geometry(compute_profiles(d).flexspline, d.flexspline_pitch_radius)
         assert g.min_fillet_radius == pytest.approx(d.hob.tip_edge_radius * d.module, rel=0.05)
-        factors.append(rim_notch_factor(d.dimensions.flexspline.rim_thickness, g.tooth_height, g.min_fillet_radius))
-    (k_round, ok_round), (k_sharp, ok_sharp) = factors
-    assert ok_round and ok_sharp and 1.5 < k_round < k_sharp < 4.0
+        f = rim_root_factor(compute_profiles(d).flexspline, g, d.dimensions.flexspline.rim_thickness,
+                            d.flexspline_pitch_radius, d.rack.pressure_angle)
+        factors.append(f)
+    rounded, sharper = factors
+    assert rounded.in_range and sharper.in_range and 1.5 < rounded.kt < sharper.kt < 4.0
+
+
+def test_notch_sensitivity_matches_shigley():
+    """Shigley 10th ed., Example 6-6: S_ut = 690 MPa, r = 3 mm in bending gives q = 0.84 (Fig. 6-20)."""
+    assert notch_sensitivity(690.0, 205000.0, 3.0) == pytest.approx(0.84, abs=0.01)
+    petg = builtin_materials()["petg"]
+    assert notch_sensitivity(petg.ultimate, petg.youngs_modulus, 0.15) == 1.0  # outside the fit: the safe side
+    assert notch_sensitivity(980.0, 205000.0, 0.05) < notch_sensitivity(980.0, 205000.0, 0.15) < 1.0
+
+
+def test_fatigue_uses_kf_and_yield_kt(default_design, default_profiles):
+    """The root's Goodman stresses carry K_f = 1 + q (K_t - 1), its yield peak K_t (control: both the same at q = 1)."""
+    r = DriveRating(rating_setup(default_design, default_profiles.flexspline, default_profiles.meshing))
+    root = r.at(0.0).locations["root_front"]
+    assert 1.0 < r.rim_kf < r.rim_kt
+    assert root["fatigue_max_mpa"] / root["max_mpa"] == pytest.approx(r.rim_kf / r.rim_kt, rel=1e-9)
 
 
 # --- Hertz -------------------------------------------------------------------
@@ -256,7 +277,9 @@ def test_configured_torque_below_target_is_flagged(thin_rim_rated, thin_rim):
 
 def test_report_keys_carry_units(thin_rim, thin_rim_rated):
     rep = thin_rim_rated.rating.report(thin_rim_rated.case, thin_rim_rated.rated_torque)
-    unitless = {"poisson_ratio", "deformation_scale", "rim_stress_concentration", "target", "safety_factor",
+    unitless = {"poisson_ratio", "deformation_scale", "rim_stress_concentration", "notch_factor", "notch_sensitivity",
+                "rim_fatigue_stress_concentration",
+                "tooth_stiffening_factor", "target", "safety_factor",
                 "fatigue_safety", "yield_safety", "min_safety_factor", "endurance_cycles", "loaded_teeth_min",
                 "loaded_teeth_max", "bending_cycles_per_hour", "hours_to_endurance_cycles", "share_of_torque_max"}
 

@@ -14,7 +14,9 @@ generator is split into an alternating and a mean part, ``sigma_a = (max - min) 
 ``sigma_m' = sqrt(sigma_m^2 + 3 tau_m^2)`` (Shigley, 10th ed., eq. 6-66) enter the
 modified Goodman line, ``n = 1 / (sigma_a'/S_e + sigma_m'/S_u)``; the yield
 factor is ``S_y / max von Mises``. Locations: the tooth root (rim bending times
-the rim notch factor plus the tooth-load bending times Dolan–Broghamer's
+the rim's calibrated root factor ``K_t`` for yield, times the fatigue factor
+``K_f = 1 + q (K_t - 1)`` for Goodman, see :func:`gearcad.rating.root.notch_sensitivity`;
+plus the tooth-load bending times Dolan–Broghamer's
 factor, added at their peaks: on the safe side, the two peaks sit a little
 apart on the fillet), the bore, the cup wall and the diaphragm (the coning
 estimate of :mod:`gearcad.rating.deformation`).
@@ -36,7 +38,14 @@ from gearcad.rating.contact import ContactPoints, FlankTable, flank_table, hertz
 from gearcad.rating.deformation import CupGeometry, RimStress, cup_stresses, rim_stress
 from gearcad.rating.load_sharing import LoadSharing, pair_stiffness
 from gearcad.rating.materials import Material, equivalent_modulus
-from gearcad.rating.root import RootGeometry, dolan_broghamer, rim_notch_factor, root_geometry
+from gearcad.rating.root import (
+    RootFactor,
+    RootGeometry,
+    dolan_broghamer,
+    notch_sensitivity,
+    rim_root_factor,
+    root_geometry,
+)
 
 __all__ = ["DriveRating", "LoadCase", "RatingSetup", "goodman"]
 
@@ -108,8 +117,12 @@ class DriveRating:
         self.stiffness = pair_stiffness(s.mesh_stiffness, s.flex_material.youngs_modulus,
                                         s.rigid_material.youngs_modulus, self.slice_width, s.pressure_angle)
         self.root: RootGeometry = root_geometry(s.flexspline, s.flexspline_pitch_radius)
-        self.rim_kt, self.rim_kt_valid = rim_notch_factor(s.rim_thickness, self.root.tooth_height,
-                                                          self.root.min_fillet_radius)
+        self.root_factor: RootFactor = rim_root_factor(s.flexspline, self.root, s.rim_thickness,
+                                                       s.flexspline_pitch_radius, s.pressure_angle)
+        self.rim_kt = self.root_factor.kt
+        self.notch_sensitivity = notch_sensitivity(s.flex_material.ultimate, s.flex_material.youngs_modulus,
+                                                   self.root.min_fillet_radius)
+        self.rim_kf = 1.0 + self.notch_sensitivity * (self.rim_kt - 1.0)
         phi = np.linspace(-np.pi, np.pi, CIRCUMFERENCE_SAMPLES, endpoint=False)
         m = s.flex_material
         self.rim: dict[str, RimStress] = {
@@ -199,13 +212,17 @@ class DriveRating:
         tau_rim = t / (2.0 * np.pi * r_m**2 * th)
         out: dict[str, dict[str, float]] = {}
 
-        def entry(sig_max: float, sig_min: float, tau_mean: float, tau_alt: float = 0.0, **extra) -> dict[str, float]:
+        def entry(sig_max: float, sig_min: float, tau_mean: float, tau_alt: float = 0.0,
+                  peak: tuple[float, float] | None = None, **extra) -> dict[str, float]:
+            """Goodman on (sig_max, sig_min); yield on ``peak`` (max, min), the elastic peak, if given."""
             sa, sm = 0.5 * (sig_max - sig_min), 0.5 * (sig_max + sig_min)
             a_eq = max(abs(sa), np.sqrt(3.0) * tau_alt)  # bending and twist are a quarter wave apart
             m_eq = float(np.sqrt(sm**2 + 3.0 * tau_mean**2))
-            vm = max(np.sqrt(sig_max**2 + 3 * tau_mean**2), np.sqrt(sig_min**2 + 3 * tau_mean**2),
+            p_max, p_min = peak if peak is not None else (sig_max, sig_min)
+            vm = max(np.sqrt(p_max**2 + 3 * tau_mean**2), np.sqrt(p_min**2 + 3 * tau_mean**2),
                      np.sqrt(3.0) * (tau_mean + tau_alt))
-            return {"max_mpa": float(sig_max), "min_mpa": float(sig_min), "shear_mean_mpa": float(tau_mean),
+            return {"max_mpa": float(p_max), "min_mpa": float(p_min), "fatigue_max_mpa": float(sig_max),
+                    "fatigue_min_mpa": float(sig_min), "shear_mean_mpa": float(tau_mean),
                     "shear_alternating_mpa": float(tau_alt), "alternating_mpa": float(a_eq), "mean_mpa": m_eq,
                     "von_mises_max_mpa": float(vm), "fatigue_safety": goodman(a_eq, m_eq, m.endurance, m.ultimate),
                     "yield_safety": float(m.yield_strength / vm) if vm > 0 else float("inf"), **extra}
@@ -215,9 +232,16 @@ class DriveRating:
             sweep = s.sweeps[name]
             loaded = case.tooth_root[name] > 0
             root_def = np.interp(sweep.phase[loaded], rim.phi, rim.root, period=2 * np.pi)
-            peak_loaded = float(np.max(self.rim_kt * root_def + case.tooth_root[name][loaded], initial=-np.inf))
-            root_max = max(self.rim_kt * float(rim.root.max()), peak_loaded)
-            out[f"root_{name}"] = entry(root_max, self.rim_kt * float(rim.root.min()), tau_rim,
+
+            tooth_load = case.tooth_root[name][loaded]
+
+            def root_range(k: float, rim: RimStress = rim, root_def: np.ndarray = root_def,
+                           tooth_load: np.ndarray = tooth_load) -> tuple[float, float]:
+                """Largest and smallest root stress with the rim factor k (the tooth load's K_f is Dolan's)."""
+                peak_loaded = float(np.max(k * root_def + tooth_load, initial=-np.inf))
+                return max(k * float(rim.root.max()), peak_loaded), k * float(rim.root.min())
+
+            out[f"root_{name}"] = entry(*root_range(self.rim_kf), tau_rim, peak=root_range(self.rim_kt),
                                         tooth_load_root_max_mpa=float(case.tooth_root[name].max(initial=0.0)))
             out[f"bore_{name}"] = entry(float(rim.bore.max()), float(rim.bore.min()), tau_rim)
         cg = s.cup_geometry
@@ -313,11 +337,10 @@ class DriveRating:
                 "thin_ring_root_mpa": float(mat.plate_modulus * 0.5 * s.rim_thickness * 3.0 * s.deformation.w0
                                             / s.deformation.r_m**2),
                 "root_geometry": self.root.report(),
-                "rim_stress_concentration": self.rim_kt,
-                "rim_stress_concentration_in_range": self.rim_kt_valid,
-                "rim_stress_concentration_formula": "Peterson, thin beam with a notch on one side in bending: net "
-                                                    "depth = rim, notch depth = tooth height, notch radius = min "
-                                                    "fillet radius",
+                **self.root_factor.report(),
+                "notch_sensitivity": self.notch_sensitivity, "rim_fatigue_stress_concentration": self.rim_kf,
+                "rim_stress_concentration_formula": "calibrated on FE of the toothed rim: (1 + a (h_f/r)^b (1 + c "
+                                                    "tan alpha)) / mean((t / (t + lambda y))^3), gearcad.rating.root",
                 "sections": sections,
                 "cup": self.cup,
             },

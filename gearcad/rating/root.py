@@ -7,20 +7,38 @@ fillet the hob's rounded tip cuts, :mod:`gearcad.geometry.roots`), and the
 ISO 6336-3 critical section where the fillet's tangent makes 30 degrees with
 the tooth axis (chord ``s_F`` and height).
 
-Two published factors:
+Two factors:
 
-* **Rim bending** (the wave generator's deformation): the rim between two tooth
-  spaces is a thin beam of net depth ``t`` (the rim) notched on one side by the
-  tooth space, depth ``h`` (the tooth height) and root radius ``r`` (the smallest
-  radius of curvature of the root region). Peterson's Stress Concentration
-  Factors (Pilkey & Pilkey, 3rd ed.), *bending of a thin beam element with a
-  notch on one side* (the chart's curve fit, nominal stress on the net
-  section ``t``), with ``H = t + h``: ``K_t = C1 + C2 (h/H) + C3 (h/H)^2 + C4 (h/H)^3``,
-  ``C_i`` quadratic in ``h/r`` on ``0.5 <= h/r <= 2`` and ``2 <= h/r <= 20``.
-  The chart's notch is isolated in a beam of full depth ``H``; the toothed rim
-  is neither (teeth are short, separated and only partly carry the bending), so
-  the factor is an estimate: the finite-element check in the tests measures
-  how far it is from the real toothed rim (README, Rating).
+* **Rim bending** (the wave generator's deformation), :func:`rim_root_factor`: the
+  peak root stress over the plain rim's bending stress at the root circle under the
+  same imposed curvature (what multiplies the thin-ring stress). A calibrated
+  model, the product of
+
+  - a notch factor ``K_n = 1 + a (h_f/r)^b (1 + c tan(alpha))``: ``h_f`` the root's
+    depth below the (shifted) pitch circle, ``r`` the smallest radius of curvature of
+    the root region, ``alpha`` the hob's pressure angle (the form of Neuber's shallow
+    notch, ``K = 1 + 2 (h/r)^(1/2)`` in tension, with the exponent and the flank's
+    effect fitted), and
+  - a stiffening factor ``K_s = 1 / mean((t / (t + lambda y))^3)`` over one pitch:
+    the rim of thickness ``t`` bent to an imposed curvature, the tooth outline at
+    height ``y(s)`` above the root circle adding ``lambda y`` to the beam's depth
+    (curvature concentrates where the section is thinnest, in the tooth space;
+    ``lambda`` is the teeth's participation in the rim's bending).
+
+  ``a, b, c, lambda`` are fitted (least squares on ``log K``) to the finite-element
+  factor of the toothed rim (``tests/fe_models.py``, scikit-fem P2, the generated
+  outline) on eight geometries and checked on thirteen others that the fit did not
+  see, all within 6 % (``tests/fe_calibrate_root.py`` re-runs both;
+  ``tests/test_rating_fe.py`` holds the check). Peterson's one-sided notch
+  (Pilkey & Pilkey) missed the FE by -58 % to +2 % on the same set: the teeth's
+  share of the rim's bending is not a notch in a solid beam.
+* **Fatigue** (:func:`notch_sensitivity`): a notch this small hurts fatigue strength less than its
+  elastic factor says: ``K_f = 1 + q (K_t - 1)`` (Shigley's Mechanical Engineering Design,
+  10th ed., eq. 6-32) with Neuber's ``q = 1 / (1 + sqrt(a / r))`` and Kuhn-Hardrath's
+  characteristic length for steels in bending, ``sqrt(a) = 0.246 - 3.08e-3 S + 1.51e-5 S^2 -
+  2.67e-8 S^3`` (sqrt(in), ``S`` the ultimate strength in kpsi, 50 to 250 kpsi; eq. 6-35a). For
+  other materials (polymers, or metals outside that range) ``q = 1``: the elastic factor, on the
+  safe side. Yield is rated with ``K_t``.
 * **Tooth bending** (the tooth load): Dolan & Broghamer (1942), as given in
   Shigley's Mechanical Engineering Design and AGMA 908: ``K_f = H + (s_F/r)^L
   (s_F/l)^M`` with ``H = 0.34 - 0.458366 phi``, ``L = 0.316 - 0.458366 phi``,
@@ -39,7 +57,8 @@ import numpy as np
 from gearcad.geometry.curves import Profile, curvature
 from gearcad.geometry.roots import root_curvature
 
-__all__ = ["RootGeometry", "dolan_broghamer", "rim_notch_factor", "root_geometry", "sample_curvature"]
+__all__ = ["ROOT_FACTOR_FIT", "ROOT_FACTOR_RANGE", "RootFactor", "RootGeometry", "dolan_broghamer",
+           "notch_sensitivity", "rim_root_factor", "root_geometry", "sample_curvature", "tooth_height_over_pitch"]
 
 
 def sample_curvature(segment, samples: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -114,26 +133,76 @@ def root_geometry(tooth: Profile, pitch_radius: float, samples: int = 801) -> Ro
                         rho_crit)
 
 
-_PETERSON_ONE_SIDE = {  # C_i = a + b (h/r) + c (h/r)^2, for h/r in [0.5, 2] and [2, 20]
-    "low": ((1.795, 1.481, -0.211), (-3.544, -3.677, 0.578), (5.459, 3.691, -0.565), (-2.678, -1.531, 0.205)),
-    "high": ((2.966, 0.502, -0.009), (-6.475, -1.126, 0.019), (8.023, 1.253, -0.020), (-3.572, -0.634, 0.010)),
-}
+# fitted by tests/fe_calibrate_root.py (module notes): notch a, b, c; tooth participation lambda
+ROOT_FACTOR_FIT = (0.5229, 0.4020, 1.6249, 0.1227)
+# the calibrated ranges: h_f / r, t / h_f, pressure angle (rad); outside them the factor is an extrapolation
+ROOT_FACTOR_RANGE = {"depth_to_radius": (1.7, 6.0), "rim_to_depth": (0.5, 4.0),
+                     "pressure_angle": (np.radians(15.0), np.radians(30.0))}
+_CORNER_DEPTH_TO_RADIUS = 20.0  # a corner (r = 0) is evaluated here and flagged: a lower bound
 
 
-def rim_notch_factor(rim_thickness: float, notch_depth: float, notch_radius: float) -> tuple[float, bool]:
-    """Peterson's one-sided notch in bending: stress concentration of the rim, and whether ``h/r`` is in range.
+@dataclass(frozen=True)
+class RootFactor:
+    """The rim's root stress concentration (module notes) and its two parts."""
 
-    Outside ``0.5 <= h/r <= 20`` the fit is evaluated at the nearest end of its range and
-    flagged (above the range, e.g. the trace of a sharp tool corner, the value is a lower bound).
+    kt: float
+    notch: float
+    stiffening: float
+    root_depth: float  # h_f, mm
+    in_range: bool
+
+    def report(self) -> dict[str, float | bool]:
+        return {"rim_stress_concentration": self.kt, "notch_factor": self.notch, "tooth_stiffening_factor":
+                self.stiffening, "root_depth_mm": self.root_depth, "in_calibrated_range": self.in_range}
+
+
+def tooth_height_over_pitch(tooth: Profile, root_radius: float, samples: int = 1001) -> np.ndarray:
+    """Height of the outline above the root circle (mm) at ``samples`` equal polar steps over the tooth's pitch."""
+    pts = tooth.sample(samples).points
+    polar = np.arctan2(-pts[:, 0], pts[:, 1])
+    order = np.argsort(polar)
+    grid = np.linspace(polar.min(), polar.max(), samples)
+    return np.interp(grid, polar[order], np.hypot(pts[order, 0], pts[order, 1])) - root_radius
+
+
+def rim_root_factor(tooth: Profile, root: RootGeometry, rim_thickness: float, pitch_radius: float,
+                    pressure_angle: float) -> RootFactor:
+    """The calibrated root stress concentration of the rim in bending (module notes).
+
+    Args:
+        tooth: the whole flexspline tooth; ``root`` its :func:`root_geometry`.
+        rim_thickness: root circle to bore (mm).
+        pitch_radius: the (shifted) pitch radius (mm): ``h_f = pitch_radius - root_radius``.
+        pressure_angle: the hob's (rad).
     """
-    ratio = notch_depth / notch_radius if notch_radius > 0 else float("inf")  # 0: a corner
-    valid = 0.5 <= ratio <= 20.0
-    x = float(np.clip(ratio, 0.5, 20.0))
-    coeffs = _PETERSON_ONE_SIDE["low" if x <= 2.0 else "high"]
-    c = [a + b * x + cc * x * x for a, b, cc in coeffs]
-    q = notch_depth / (rim_thickness + notch_depth)
-    kt = c[0] + c[1] * q + c[2] * q**2 + c[3] * q**3
-    return float(max(kt, 1.0)), valid
+    a, b, c, lam = ROOT_FACTOR_FIT
+    depth = pitch_radius - root.root_radius
+    ratio = depth / root.min_fillet_radius if root.min_fillet_radius > 0 else float("inf")
+    notch = 1.0 + a * min(ratio, _CORNER_DEPTH_TO_RADIUS) ** b * (1.0 + c * np.tan(pressure_angle))
+    y = tooth_height_over_pitch(tooth, root.root_radius)
+    stiffening = 1.0 / float(np.mean((rim_thickness / (rim_thickness + lam * np.maximum(y, 0.0))) ** 3))
+    rng = ROOT_FACTOR_RANGE
+    in_range = bool(rng["depth_to_radius"][0] <= ratio <= rng["depth_to_radius"][1]
+                    and rng["rim_to_depth"][0] <= rim_thickness / depth <= rng["rim_to_depth"][1]
+                    and rng["pressure_angle"][0] - 1e-9 <= pressure_angle <= rng["pressure_angle"][1] + 1e-9)
+    return RootFactor(float(notch * stiffening), float(notch), stiffening, float(depth), in_range)
+
+
+_KPSI = 6.894757  # MPa per kpsi
+_STEEL_MODULUS_MIN = 150000.0  # MPa: steels (and ductile iron, on the safe side) for the Kuhn-Hardrath fit
+
+
+def notch_sensitivity(ultimate: float, youngs_modulus: float, notch_radius: float) -> float:
+    """Neuber's notch sensitivity ``q`` of a notch of radius ``notch_radius`` (mm), see the module notes.
+
+    Args:
+        ultimate: the material's ultimate strength (MPa); youngs_modulus (MPa).
+    """
+    s = ultimate / _KPSI
+    if youngs_modulus < _STEEL_MODULUS_MIN or not 50.0 <= s <= 250.0 or notch_radius <= 0.0:
+        return 1.0
+    sqrt_a = 0.246 - 3.08e-3 * s + 1.51e-5 * s**2 - 2.67e-8 * s**3
+    return float(1.0 / (1.0 + sqrt_a / np.sqrt(notch_radius / 25.4)))
 
 
 def dolan_broghamer(chord: float, fillet_radius: float, load_height, pressure_angle: float):
