@@ -2,7 +2,8 @@
 
 * kinematic conjugate of a 100/102-tooth drive: >= 500 envelope points, <= 50 ms,
   envelope residual <= 1e-6 mm;
-* 2D meshing analysis of 200/202 teeth over 180 wave-generator angles: <= 1 s;
+* 2D meshing analysis of 200/202 teeth over 180 wave-generator angles: <= 1 s, with the cosine, the
+  elliptical and the roller deformation (issue 14: four 608 bearings, the ring-on-rollers model);
 * one sweep point (issue 16): the 2D chain and the meshing analysis over 180 angles in three cup
   sections, 200/202: <= 0.5 s (wall and process CPU time; the CPU figure is the fairer one on a
   shared machine).
@@ -26,7 +27,7 @@ import time
 
 import numpy as np
 
-from gearcad.design import DriveDesign, DriveInputs, RigidInputs
+from gearcad.design import DriveDesign, DriveInputs, RigidInputs, WaveGeneratorInputs
 from gearcad.geometry.chain import compute_profiles
 from gearcad.geometry.curves import Profile
 from gearcad.geometry.envelope import ToothMotion, compare_profiles, kinematic_rigid_profile
@@ -76,9 +77,16 @@ def bench_envelope(model: str) -> None:
 
 
 def bench_meshing(model: str) -> None:
-    d = DriveDesign(drive=DriveInputs(flexspline_teeth=200, rigid_teeth=202))
+    # "rollers": the default four 608 bearings (issue 14); the ring-on-rollers solution is solved once (timed)
+    wg = WaveGeneratorInputs(type="rollers") if model == "rollers" else WaveGeneratorInputs()
+    d = DriveDesign(drive=DriveInputs(flexspline_teeth=200, rigid_teeth=202), wave_generator=wg)
+    t_model = time.perf_counter()
+    deformation = deformation_for_design(d, model)
+    t_model = time.perf_counter() - t_model
+    if model == "rollers":
+        print(f"roller layout and ring model of 200/202 on four 608 bearings: {t_model:.3f} s (once per design)")
     ps = compute_profiles(d)
-    m = MeshingModel(ps.flexspline, ps.rigid_fitted, deformation_for_design(d, model), d.z_f, d.z_c, d.rigid_pitch_radius)
+    m = MeshingModel(ps.flexspline, ps.rigid_fitted, deformation, d.z_f, d.z_c, d.rigid_pitch_radius)
     omegas = np.arange(180) * (2 * np.pi / d.z_c) / 180
     t, res = _median(lambda: analyse_meshing(m, omegas, 0.002 * d.module, 1e-4 * d.module), 5)
     s = summarise(res, d.z_f)
@@ -110,7 +118,7 @@ def bench_sweep_point(z_f: int, allowance: float | str = 0.01) -> None:
 if __name__ == "__main__":
     for model in ("cosine", "elliptical"):
         bench_envelope(model)
-    for model in ("cosine", "elliptical"):
+    for model in ("cosine", "elliptical", "rollers"):
         bench_meshing(model)
     for z_f in (100, 200, 320):
         bench_sweep_point(z_f)

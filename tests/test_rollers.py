@@ -61,9 +61,15 @@ def test_layout_of_the_default_drive(default_rollers):
     assert lay.contact_offset == pytest.approx(flex.rim_thickness / 2)
     # as built the rollers touch the coned bore at their rear edge: less reach than the front-face model
     z0 = lay.z_range[0]
+    scaled = deformation_for_design(default_rollers).scaled(z0 / flex.length)
+    pts = scaled.state(np.linspace(0, 2 * np.pi, 400001)).points
+    for c in lay.centers():
+        gap = np.linalg.norm(pts - c, axis=1) - (lay.roller_radius + lay.contact_offset)
+        assert -1e-9 < gap.min() < 1e-7
+    # which is (to the ring's geometric nonlinearity) the ring solved on rollers of that reach
     built = ring_on_rollers(lay.neutral_radius, np.asarray(lay.angles), lay.center_radius, lay.roller_radius,
                             lay.contact_offset, 2)
-    assert built.w(np.zeros(1))[0] == pytest.approx(default_rollers.w0 * z0 / flex.length, rel=1e-9)
+    assert built.w(np.zeros(1))[0] == pytest.approx(default_rollers.w0 * z0 / flex.length, rel=5e-3)
     assert lay.center_radius < lay.model_center_radius
     assert flex.length - flex.face_width <= lay.z_range[0] < lay.z_range[1] <= flex.length
 

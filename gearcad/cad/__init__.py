@@ -9,7 +9,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from gearcad.cad.part import PART_NAMES, DrivePart
-from gearcad.errors import DesignError
 from gearcad.geometry.chain import ProfileSet
 
 __all__ = ["DriveParts", "PART_NAMES", "DrivePart", "build_drive"]
@@ -37,20 +36,23 @@ def build_drive(ps: ProfileSet, deformation=None) -> DriveParts:
     Args:
         ps: the 2D chain (``compute_profiles(design)``).
         deformation: optional :class:`~gearcad.geometry.kinematics.Deformation` for the wave generator;
-            default the design's ``wave_generator.deformation`` model.
+            default the design's model (``wave_generator.deformation``, or the roller model for
+            ``wave_generator.type = "rollers"``).
     """
     from gearcad.cad.cutter import build_cutter
     from gearcad.cad.flexspline import build_flexspline
     from gearcad.cad.rigid_spline import build_rigid_spline
+    from gearcad.cad.roller_wave_generator import build_roller_wave_generator
     from gearcad.cad.wave_generator import build_wave_generator
 
     d = ps.design
     if d.wave_generator.type == "rollers":
-        raise DesignError("wave_generator.type", "this version analyses the roller wave generator in 2D (gearcad "
-                                                 "profiles, the meshing analysis) but does not build its solids")
+        wave_generator = build_roller_wave_generator(d, deformation)
+    else:
+        wave_generator = build_wave_generator(d, deformation)
     return DriveParts(
         flexspline=build_flexspline(d, ps.flexspline),
         rigid_spline=build_rigid_spline(d, ps),
         pinion_cutter=build_cutter(d, ps.cutter),
-        wave_generator=build_wave_generator(d, deformation),
+        wave_generator=wave_generator,
     )

@@ -104,6 +104,7 @@ __all__ = [
     "interference_findings",
     "prism",
     "rigid_section",
+    "rollers_on_bore",
     "ruled_prism",
     "slice_lenses",
     "wave_generator_mesh",
@@ -204,6 +205,8 @@ def wave_generator_mesh(part, settings: MeshSettings) -> Manifold:
     them, else as a prism of its outline; inner race and hub as one prism (they
     only touch each other).
     """
+    if part.info.get("type") == "rollers":
+        return _roller_mesh(part, settings)
     loops = part.loops
     outer, outer_bore, inner, bore = (loops[k] for k in ("outer_race_outside", "outer_race_bore",
                                                           "inner_race_outside", "hub_bore"))
@@ -219,6 +222,50 @@ def wave_generator_mesh(part, settings: MeshSettings) -> Manifold:
     core = prism([loop_polygon(inner, tol, 4 * settings.dense),
                   circle_polygon(float(bore[0].radius), tol)], z0, z1)
     return race + core
+
+
+def _roller_mesh(part, settings: MeshSettings) -> Manifold:
+    """The roller wave generator's surfaces that can meet the bore: the bearings' outer rings (prisms), or the
+    printed ring between them and the bore (ruled, from ``DrivePart.ruled_sections``) when there is one."""
+    if part.ruled_sections:
+        (za, (o0, b0)), (zb, (o1, b1)) = part.ruled_sections
+        tol = settings.smooth_chord
+        (po0, po1), (pb0, pb1) = ruled_polygons(o0, o1, tol), ruled_polygons(b0, b1, tol)
+        return ruled_prism([po0, pb0], [po1, pb1], za, zb)
+    z0, z1 = part.info["z_range_mm"]
+    out = None
+    for k in range(int(part.info["count"])):
+        ring = part.loops[f"roller_{k}_outside"][0]
+        poly = circle_polygon(float(ring.radius), settings.smooth_chord, tuple(ring.center))
+        solid = prism([poly], z0, z1)
+        out = solid if out is None else out + solid
+    return out
+
+
+def rollers_on_bore(design) -> bool:
+    """The wave generator's rollers press the bore directly (no printed ring): contact is judged roller by roller."""
+    g = design.wave_generator
+    return g.type == "rollers" and not g.ring_thickness > 0
+
+
+def _roller_contact(points: np.ndarray, overlap: np.ndarray, gap: float, centers: np.ndarray) -> tuple[float, float]:
+    """Fraction of the rollers whose outer ring comes within ``gap`` of the bore, and the z of the widest gap."""
+    owner = np.argmin(np.linalg.norm(points[:, None, :2] - centers[None, :, :], axis=2), axis=1)
+    touching, worst, z_worst = 0, -np.inf, float("nan")
+    for k in range(len(centers)):
+        sel = np.flatnonzero(owner == k)
+        if not len(sel):
+            continue
+        i = sel[int(np.argmax(overlap[sel]))]
+        touching += int(overlap[i] >= -gap)
+        if math.isnan(z_worst) or -overlap[i] > worst:
+            worst, z_worst = float(-overlap[i]), float(points[i, 2])
+    return touching / len(centers), z_worst
+
+
+def _roller_centers(part, omega: float) -> np.ndarray:
+    a = np.radians(np.asarray(part.info["angles_deg"])) + omega
+    return float(part.info["center_radius_mm"]) * np.column_stack([-np.sin(a), np.cos(a)])
 
 
 @dataclass
@@ -289,7 +336,8 @@ def build_meshes(design, parts, settings: MeshSettings, field: DisplacementField
     deviation = {"rigid_spline": chord["flexspline"] + chord["rigid_spline"] + z_err,
                  # race vertices lie on its B-rep curves, which approximate the deformed bore within the
                  # measured sketch deviation; the ruled race is straight in z, the field within z_err_bore
-                 "wave_generator": float(parts.wave_generator.sketch_deviation) + z_err_bore + 1e-9}
+                 "wave_generator": float(parts.wave_generator.sketch_deviation) + z_err_bore + 1e-9
+                 + (_bore_interpolation_error(field, float(bore[0, 0])) if rollers_on_bore(design) else 0.0)}
     ctol = design.meshing.contact_tolerance * design.module
     gaps = {"rigid_spline": ctol, "rigid_turn": ctol / design.rigid_pitch_radius, "wave_generator": ctol}
     grow = grow or {}
@@ -432,6 +480,21 @@ def bore_overlap(field: DisplacementField, bore_radius: float, points: np.ndarra
     return out
 
 
+def _bore_interpolation_error(field: DisplacementField, bore_radius: float) -> float:
+    """Bound of :func:`bore_overlap`'s linear interpolation of the deformed bore between its 4096 samples (mm).
+
+    ``max |d2 rho / d theta2| * dtheta^2 / 8``, the second derivative measured on the front-face (largest)
+    deformation. It matters where exact circles (the rollers' outer rings, no B-spline deviation) touch the bore.
+    """
+    t = np.linspace(0.0, 2.0 * math.pi, 8 * 4096, endpoint=False)
+    circle = bore_radius * np.column_stack([-np.sin(t), np.cos(t), np.zeros_like(t)])
+    circle[:, 2] = field.cup_length
+    moved = field.apply(circle, 0.0)
+    th, rho = np.unwrap(polar_angle(moved[:, :2])), np.hypot(moved[:, 0], moved[:, 1])
+    d2 = np.gradient(np.gradient(rho, th), th)
+    return float(np.max(np.abs(d2)) * (2.0 * math.pi / 4096) ** 2 / 8.0)
+
+
 def _coverage(points: np.ndarray, overlap: np.ndarray, gap: float, z_range: tuple[float, float]) -> tuple[float, float]:
     """Fraction of the bore's circumference the wave generator's outside comes within ``gap`` of, worst layer.
 
@@ -542,10 +605,15 @@ def _sweep(design, parts, field: DisplacementField, M: DriveMeshes, angles_deg: 
         res["wave_generator_worst"].append(frame.location(worst_w, "wave_generator") if worst_w and over[i] > 0
                                            else None)
         res["wave_generator_interference"].append(bool(deep_w.any()))
-        cov, cov_z = _coverage(wv, over, M.gaps["wave_generator"] - d, z_face)
+        if rollers_on_bore(design):
+            cov, cov_z = _roller_contact(wv, over, M.gaps["wave_generator"] - d, _roller_centers(parts.wave_generator,
+                                                                                              om))
+            res["wave_generator_contact"].append(cov == 1.0)
+        else:
+            cov, cov_z = _coverage(wv, over, M.gaps["wave_generator"] - d, z_face)
+            res["wave_generator_contact"].append(cov >= design.meshing.bore_coverage)
         res["wave_generator_coverage"].append(cov)
         res["wave_generator_coverage_z_mm"].append(cov_z)
-        res["wave_generator_contact"].append(cov >= design.meshing.bore_coverage)
         # contact with the rigid spline: teeth that overlap deeper than the mesh noise when turned by the
         # contact tolerance (a backlash at the rigid pitch circle, as the 2D analysis measures it) either way
         touching = []
@@ -621,8 +689,15 @@ def interference_3d(design, parts, angles_deg: list[float] | None = None, settin
     res.update({
         "angles_relative_to": "rigid spline (fixed); the flexspline has turned by the output rotation",
         "deformation": field.deformation.describe() | {"factor": field.factor, "coning": field.coning},
-        "coning": "w(z) = w0 * z / cup_length (z from the diaphragm); wave generator as built: cam at the "
-                  "ball-plane deformation, outer race coned with the cup",
+        "coning": "w(z) = w0 * z / cup_length (z from the diaphragm); wave generator as built: " + (
+            "roller bearings (prisms) touching the coned bore along their rear edge"
+            + (", the printed ring coned with the cup" if design.wave_generator.ring_thickness > 0 else "")
+            if design.wave_generator.type == "rollers" else
+            "cam at the ball-plane deformation, outer race coned with the cup"),
+        "wave_generator_type": design.wave_generator.type,
+        "wave_generator_contact_rule": ("every roller within the contact gap of the bore (wave_generator_coverage: "
+                                        "the fraction of rollers that are)" if rollers_on_bore(design) else
+                                        "bore coverage (fraction of the circumference within the contact gap)"),
         "contact_gap_mm": dict(M.gaps),
         "required_bore_coverage": design.meshing.bore_coverage,
         "mesh": {"chord_mm": settings.chord, "smooth_chord_mm": settings.smooth_chord,
@@ -671,6 +746,10 @@ def interference_findings(result: dict[str, Any]) -> list[str]:
             out.append(f"3D interference of the wave generator with the flexspline bore at {ang:.3f} deg: "
                        f"{_where(result['wave_generator_worst'][i])} "
                        f"(> {dev['wave_generator'] * 1000:.3f} um mesh deviation)")
+        elif not result["wave_generator_contact"][i] and result.get("wave_generator_contact_rule", "").startswith(
+                "every roller"):
+            out.append(f"only {100 * result['wave_generator_coverage'][i]:.0f} % of the rollers touch the bore at "
+                       f"{ang:.3f} deg (the widest gap at z = {result['wave_generator_coverage_z_mm'][i]:.2f} mm)")
         elif not result["wave_generator_contact"][i]:
             out.append(f"the wave generator touches {100 * result['wave_generator_coverage'][i]:.1f} % of the bore's "
                        f"circumference at {ang:.3f} deg (z = {result['wave_generator_coverage_z_mm'][i]:.2f} mm), "

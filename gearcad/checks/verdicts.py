@@ -89,6 +89,10 @@ def _interference_rows(inter: dict[str, Any]) -> list[dict[str, Any]]:
              max(inter["wave_generator_max_depth_um"]), "um",
              f"<= {dev['wave_generator'] * 1000:.3f} (mesh deviation)", not any(inter["wave_generator_interference"]),
              "design"),
+        _row("3D: fraction of the wave generator's rollers touching the bore, worst angle",
+             min(inter["wave_generator_coverage"]), "fraction", "= 1 (every roller)",
+             all(inter["wave_generator_contact"]), "design")
+        if str(inter.get("wave_generator_contact_rule", "")).startswith("every roller") else
         _row("3D: wave generator's coverage of the bore circumference, worst angle and section",
              min(inter["wave_generator_coverage"]), "fraction", f">= {inter['required_bore_coverage']}",
              all(inter["wave_generator_contact"]), "design"),

@@ -276,18 +276,25 @@ class RollerDeformation(FourierDeformation):
         if not np.array_equal(orders, step * np.arange(1, len(orders) + 1)):
             raise ValueError("roller harmonics must be the orders n = k * waves, k = 1, 2, ...")
         coeff = np.array([c for _, c in self.harmonics])
-        # complex coefficients of w, w', w'' and v as polynomials in z = exp(i step phi)
-        object.__setattr__(self, "_poly", np.stack([coeff, 1j * orders * coeff, -(orders**2) * coeff,
-                                                    1j * coeff / orders]).astype(complex))
+        # rows: the cosine series of w and w'', the sine series of w' and v, in harmonics of x = step phi
+        object.__setattr__(self, "_series", np.stack([coeff, -(orders**2) * coeff, -orders * coeff, -coeff / orders]))
         object.__setattr__(self, "_step", step)
 
     def _sums(self, phi):
-        # Horner in z: one complex multiply-add per harmonic instead of a cosine each
-        z = np.exp(1j * self._step * phi)
-        acc = np.zeros((4, *phi.shape), dtype=complex)
-        for k in range(self._poly.shape[1] - 1, -1, -1):
-            acc = (acc + self._poly[:, k].reshape((4,) + (1,) * phi.ndim)) * z
-        w, dw, d2w, v = acc.real
+        # Clenshaw's recurrence b_k = c_k + 2 cos(x) b_(k+1) - b_(k+2): two cosines per point instead of one per
+        # harmonic; sum c_k cos(k x) = b_1 cos x - b_2, sum s_k sin(k x) = b_1 sin x
+        x = self._step * phi
+        shape = (4,) + (1,) * phi.ndim
+        c2 = 2.0 * np.cos(x)
+        b1, b2, tmp = np.zeros((4, *phi.shape)), np.zeros((4, *phi.shape)), np.empty((4, *phi.shape))
+        for k in range(self._series.shape[1] - 1, -1, -1):
+            np.multiply(b1, c2, out=tmp)
+            tmp -= b2
+            tmp += self._series[:, k].reshape(shape)
+            b2, b1, tmp = b1, tmp, b2
+        cos_x, sin_x = np.cos(x), np.sin(x)
+        w, d2w = b1[0] * cos_x - b2[0], b1[1] * cos_x - b2[1]
+        dw, v = b1[2] * sin_x, b1[3] * sin_x
         return w, dw, d2w, v
 
     def scaled(self, factor):

@@ -46,11 +46,12 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-from scipy.optimize import brentq, nnls
+from scipy.optimize import brentq, minimize_scalar, nnls
 
 from gearcad.errors import GeometryError
 
-__all__ = ["RingContact", "center_radius_for", "harmonic_orders", "ring_on_rollers", "two_force_ring"]
+__all__ = ["RingContact", "center_radius_for", "center_radius_touching", "harmonic_orders", "ring_on_rollers",
+           "two_force_ring"]
 
 # Harmonics per lobe count: the point-contact solution's amplitudes fall as n^-4, its curvature's
 # as n^-2; 96 terms leave the curvature within ~0.3 % and w within 1e-5 of w0.
@@ -229,3 +230,27 @@ def center_radius_for(radius: float, angles: np.ndarray, roller_radius: float, o
     if abs(f1) < 1e-9 * w_major + 1e-12:
         return float(c1)
     return float(brentq(excess, base, base + 4.0 * w_major + 1e-3 * radius, xtol=1e-12, rtol=1e-14))
+
+
+def center_radius_touching(radius: float, orders: np.ndarray, amplitudes: np.ndarray, angle: float, reach: float,
+                           window: float = 0.5) -> float:
+    """The largest centre radius at which a circle of radius ``reach`` on the ray at ``angle`` stays inside a shape.
+
+    The shape is the neutral line ``w = sum a_n cos(n phi)`` (with its inextensible ``v``); a circle centred at
+    ``c u`` (``u`` the unit ray) touches the point ``P`` when ``c = P.u - sqrt(reach^2 - (P x u)^2)``: the
+    smallest such ``c`` over the points near the ray.
+    """
+    u = np.array([-np.sin(angle), np.cos(angle)])
+
+    def c_of(phi: np.ndarray) -> np.ndarray:
+        p = _points(orders, amplitudes, np.atleast_1d(phi), radius)
+        along, across = p @ u, p[:, 0] * u[1] - p[:, 1] * u[0]
+        return np.where(np.abs(across) < reach, along - np.sqrt(np.maximum(reach**2 - across**2, 0.0)), np.inf)
+
+    phi = angle + np.linspace(-window, window, 4001)
+    c = c_of(phi)
+    k = int(np.argmin(c))
+    step = phi[1] - phi[0]
+    best = minimize_scalar(lambda t: float(c_of(np.array([t]))[0]), bounds=(phi[k] - step, phi[k] + step),
+                           method="bounded", options={"xatol": 1e-12})
+    return float(min(best.fun, c[k]))

@@ -41,7 +41,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from gearcad.errors import DesignError
-from gearcad.geometry.ring import RingContact, center_radius_for, ring_on_rollers
+from gearcad.geometry.ring import RingContact, center_radius_for, center_radius_touching, ring_on_rollers
 
 if TYPE_CHECKING:  # pragma: no cover
     from gearcad.design import DriveDesign
@@ -93,7 +93,8 @@ class RollerLayout:
         count: number of rollers.
         bore, outer_diameter, width: of each bearing (``width``: ``roller_width`` if given).
         pin_diameter: carrier pin, the bearing bore.
-        center_radius: roller centres from the axis, as built (touching the coned bore at ``z_range[0]``).
+        center_radius: roller centres from the axis, as built: touching, at ``z_range[0]``, the model's
+            shape scaled to that height (the coned bore of the 2D analysis and the 3D check).
         model_center_radius: the same for the nominal deformation ``w0`` of the deformation model.
         angles: polar angles of the roller centres from the major axis, counter-clockwise.
         ring_thickness: the thin printed ring between rollers and bore (0: none).
@@ -101,6 +102,8 @@ class RollerLayout:
         neutral_radius: the flexspline's neutral line (undeformed).
         contact_offset: roller surface to neutral line: half the rim plus the printed ring.
         contact: the ring's equilibrium on the model's rollers (gaps, contact arcs, amplitudes).
+        carrier_radius, carrier_thickness: the carrier plate in front of the bearings (pins' circle plus one
+            pin diameter; half the bearing width, at least 2 mm).
     """
 
     designation: str
@@ -117,6 +120,8 @@ class RollerLayout:
     neutral_radius: float
     contact_offset: float
     contact: RingContact
+    carrier_radius: float
+    carrier_thickness: float
 
     @property
     def roller_radius(self) -> float:
@@ -136,6 +141,7 @@ class RollerLayout:
                 "angles_deg": [math.degrees(a) for a in self.angles], "ring_thickness_mm": self.ring_thickness,
                 "z_range_mm": list(self.z_range),
                 "contact_arc_deg": [math.degrees(a) for a in self.contact.contact_arcs],
+                "carrier_outer_diameter_mm": 2 * self.carrier_radius, "carrier_thickness_mm": self.carrier_thickness,
                 "contact": "arc" if float(np.max(self.contact.contact_arcs)) > 0 else "point"}
 
 
@@ -178,7 +184,11 @@ def roller_layout(design: DriveDesign) -> RollerLayout:
     z_mid = flex.length - flex.face_width / 2.0
     z0, z1 = z_mid - width / 2.0, z_mid + width / 2.0
     model_c = center_radius_for(r_m, np.asarray(angles), roller, offset, waves, design.w0)
-    built_c = center_radius_for(r_m, np.asarray(angles), roller, offset, waves, design.w0 * z0 / flex.length)
+    contact = ring_on_rollers(r_m, np.asarray(angles), model_c, roller, offset, waves)
+    # as built: touching the model's shape scaled to the rollers' rear edge (exact for the field the 3D
+    # check applies; within ~0.2 % of the ring solved on rollers of that reach)
+    built_c = min(center_radius_touching(r_m, contact.orders, contact.amplitudes * z0 / flex.length, a,
+                                         roller + offset) for a in angles)
     _check_spacing(angles, built_c, roller, ROLLER_CLEARANCE_RATIO * d)
     pin = size.bore
     hub = design.dimensions.wave_generator.hub_bore_diameter
@@ -187,14 +197,19 @@ def roller_layout(design: DriveDesign) -> RollerLayout:
         raise DesignError(("wave_generator.roller_bearing", "wave_generator.hub_bore_diameter"),
                           f"the pins ({pin:.1f} mm on a {2 * built_c:.3f} mm circle) leave no {wall:.3f} mm carrier "
                           f"wall around the hub bore ({hub:.3f} mm)")
-    contact = ring_on_rollers(r_m, np.asarray(angles), model_c, roller, offset, waves)
     lifted = [k for k, gap in enumerate(contact.gaps) if gap > REACH_TOLERANCE]
     if lifted:
         raise DesignError(("wave_generator.rollers", "wave_generator.roller_spacing"),
                           f"roller(s) {lifted} do not reach the bore: their neighbours lift the flexspline "
                           f"{1000 * float(np.max(contact.gaps)):.1f} um off them")
+    carrier_r, carrier_t = built_c + pin, max(2.0, 0.5 * width)
+    bore_min = flex.rim_bore_radius + float(np.min(contact.w(np.linspace(0.0, 2 * math.pi, 3601))))
+    if not carrier_r + ROLLER_CLEARANCE_RATIO * d < bore_min:
+        raise DesignError(("wave_generator.roller_bearing", "wave_generator.rollers"),
+                          f"the carrier plate (pins' circle plus a pin, {2 * carrier_r:.3f} mm) reaches the deformed "
+                          f"bore ({2 * bore_min:.3f} mm at the minor axis)")
     return RollerLayout(size.designation, g.rollers, size.bore, size.outer_diameter, width, pin, built_c, model_c,
-                        angles, float(g.ring_thickness), (z0, z1), r_m, offset, contact)
+                        angles, float(g.ring_thickness), (z0, z1), r_m, offset, contact, carrier_r, carrier_t)
 
 
 def _check_spacing(angles: tuple[float, ...], center_radius: float, roller: float, clearance: float) -> None:

@@ -207,7 +207,9 @@ def write_html(report: dict[str, Any], folder: Path) -> Path:
             inter.get("teeth_in_contact", []), inter.get("wave_generator_max_depth_um", []),
             inter.get("wave_generator_coverage", []), strict=False)]
         parts.append(_table(["wave-generator angle (deg)", "flexspline ∩ rigid spline (mm³)", "deepest overlap (µm)",
-                             "teeth in contact", "wave generator: deepest overlap (µm)", "bore coverage"], rows))
+                             "teeth in contact", "wave generator: deepest overlap (µm)",
+                             "rollers touching" if str(inter.get("wave_generator_contact_rule", "")).startswith(
+                                 "every roller") else "bore coverage"], rows))
         worst = [w for w in inter.get("worst", []) + inter.get("wave_generator_worst", []) if w]
         if worst:
             w = max(worst, key=lambda x: x["depth_um"])
