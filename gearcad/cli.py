@@ -1,4 +1,4 @@
-"""Command line: ``gearcad profiles|build|check|new|templates|sweep|tolerance|doctor ...``.
+"""Command line: ``gearcad profiles|build|coupons|slice|check|new|templates|sweep|tolerance|doctor ...``.
 
 Exit codes: 0 success, 2 bad input (the message names the key), 1 internal
 failure (a bug or a failed check: the traceback is printed with
@@ -139,6 +139,53 @@ def _rating_summary(report: dict) -> str:
     return (f"; rated torque {r['rated_torque_nm']:.3g} N·m, min safety factor {r['min_safety_factor']:.2f} "
             f"(fatigue target {r['fatigue']['target']:g}, governing {r['governing']}) at "
             f"{r['configured_torque_nm']:g} N·m")
+
+
+@cli.command()
+@click.argument("config", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--out", "out", type=click.Path(file_okay=False, path_type=Path),
+              help="output folder [outputs/<name>-coupons]")
+@click.option("--force", is_flag=True, help="replace an output folder that holds other content")
+@click.option("--quiet", "-q", is_flag=True, help="no summary line")
+def coupons(config: Path, out: Path | None, force: bool, quiet: bool) -> None:
+    """Clearance coupons: short arcs of flexspline and rigid-spline teeth at the print.coupon_steps clearances.
+
+    STL files named by their clearance, the step number as holes in the handle, and coupons.json with
+    each pair's smallest gap as designed and as printed. `gearcad build` of a printed design writes them too.
+    """
+    from gearcad.config import load_config
+    from gearcad.printing.coupons import run_coupons
+
+    try:
+        design, meta = load_config(config)
+        target = out or Path("outputs") / f"{meta['name']}-coupons"
+        rep = run_coupons(design, meta, target, force=force)
+    except Exception as exc:
+        _fail(exc)
+    if not quiet:
+        steps = ", ".join(f"{s['step_mm']:+g}" for s in rep["steps"])
+        click.echo(f"wrote {target}  ({2 * len(rep['steps'])} coupons, steps {steps} mm on the print clearances)")
+
+
+@cli.command(name="slice")
+@click.argument("folder", type=click.Path(file_okay=False, path_type=Path))
+@click.option("--jobs", type=int, default=2, show_default=True, help="slicer processes at once")
+@click.option("--coupons-only", is_flag=True, help="slice only the clearance coupons (minutes, not hours of CPU)")
+@click.option("--quiet", "-q", is_flag=True, help="no summary")
+def slice_(folder: Path, jobs: int, coupons_only: bool, quiet: bool) -> None:
+    """Slice a printed build's parts and coupons with PrusaSlicer: gcode/, print time and filament in the report.
+
+    Every STL is first checked by PrusaSlicer (--info): a mesh it would have to repair fails (exit 1).
+    """
+    from gearcad.printing.slicer import slice_folder
+
+    try:
+        section = slice_folder(folder, jobs=jobs, coupons_only=coupons_only)
+    except Exception as exc:
+        _fail(exc)
+    if not quiet:
+        for name, f in section["files"].items():
+            click.echo(f"{name}: {f['estimated_time']}, {f['filament_g']:.1f} g ({f['filament_m']:.2f} m)")
 
 
 @cli.command()

@@ -23,6 +23,9 @@ from gearcad.errors import DesignError
 __all__ = ["META_KEYS", "config_reference", "design_from_dict", "load_config", "section_types", "template_names",
            "template_path"]
 
+# keys of earlier versions that now live elsewhere: the error says where
+MOVED_KEYS = {"tolerance.print_oversize_mean": "print.oversize"}
+
 META_KEYS = {"name": "short name of the design (default: the file name)",
              "description": "one line shown by `gearcad templates`"}
 
@@ -105,6 +108,8 @@ def design_from_dict(data: dict[str, Any]) -> DriveDesign:
         hints = typing.get_type_hints(cls)
         known = {f.name for f in fields(cls)}
         for k in table:
+            if f"{name}.{k}" in MOVED_KEYS:
+                raise DesignError(f"{name}.{k}", f"moved to {MOVED_KEYS[f'{name}.{k}']}")
             if k not in known:
                 raise DesignError(f"{name}.{k}", f"unknown key; allowed: {', '.join(sorted(known))}")
         values = {k: _coerce(f"{name}.{k}", v, hints[k]) for k, v in table.items()}

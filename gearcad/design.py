@@ -30,6 +30,7 @@ __all__ = [
     "LoadInputs",
     "MaterialInputs",
     "MaterialsTable",
+    "PrintInputs",
     "RatingInputs",
     "RigidInputs",
     "SamplingInputs",
@@ -50,6 +51,9 @@ def param(default: Any, unit: str, doc: str, *, minimum: float | None = None, ma
         return field(default_factory=lambda: list(default), metadata=meta)
     return field(default=default, metadata=meta)
 
+
+# ISO 261 coarse threads the bill of materials can name (gearcad.printing.hardware holds their holes and lengths)
+BOLT_THREADS = ("auto", "M2", "M2.5", "M3", "M4", "M5", "M6", "M8", "M10", "M12", "M16", "M20")
 
 # Tool tip edges are rounded by this much (modules) unless the config says otherwise: see the README,
 # "Root fillets", for why (FE stress concentration of the flexspline root against the rounding).
@@ -143,6 +147,9 @@ class FlexsplineInputs:
                           "Rating) or of a [materials.NAME] table in the config")
     print_clearance: float = param(0.0, "mm", "flank clearance for printed prototypes: the tooth outline moves this "
                                    "far into the material along its normals", minimum=0.0)
+    bolt_thread: str = param("auto", "-", "ISO metric screw of the bolt holes (bill of materials): `auto` takes the "
+                             "largest whose ISO 273 medium clearance hole fits the hole (as printed for a printed "
+                             "part); a named one is checked against its fine clearance hole", choices=BOLT_THREADS)
 
 
 @dataclass(frozen=True)
@@ -180,6 +187,8 @@ class RigidInputs:
                           "[materials.NAME] table in the config")
     print_clearance: float = param(0.0, "mm", "flank clearance for printed prototypes (normal offset into the "
                                    "material)", minimum=0.0)
+    bolt_thread: str = param("auto", "-", "ISO metric screw of the bolt holes, as flexspline.bolt_thread",
+                             choices=BOLT_THREADS)
     root_edge_radius: float | None = param(None, "m", "theoretical conjugate's root corner: the tip edge of the "
                                            "flexspline tooth that generates it (extended by the clearance) is rounded "
                                            "by this; 0 leaves a sharp corner; default 0.3, or less where that would "
@@ -325,11 +334,33 @@ class ToleranceInputs:
                                    "part; positive adds material)", minimum=0.0)
     pitch_std: float = param(0.005, "m", "standard deviation of each flexspline tooth's place on the pitch circle, "
                              "independent per tooth (single pitch error; include the rigid spline's)", minimum=0.0)
-    print_oversize_mean: float = param(0.05, "mm", "mean over-size of printed flanks (parts with print_clearance > "
-                                       "0), a normal offset adding material")
-    print_oversize_std: float = param(0.02, "mm", "standard deviation of the printed flanks' over-size (one per part)",
-                                      minimum=0.0)
+    print_oversize_std: float = param(0.02, "mm", "standard deviation of the printed flanks' over-size about "
+                                      "print.oversize (one per part)", minimum=0.0)
     seed: int = param(0, "-", "seed of the random draws (same seed, same samples)", minimum=0, maximum=2**32 - 1)
+
+
+@dataclass(frozen=True)
+class PrintInputs:
+    """``[print]``: the FDM printer the printed parts (``print_clearance > 0``) are made on.
+
+    Defaults are the common 0.4 mm nozzle at PrusaSlicer's 0.20 mm layers and its default two perimeters.
+    """
+
+    nozzle_diameter: float = param(0.4, "mm", "nozzle diameter: one extrusion line is about this wide (tip lands, "
+                                   "tooth-space bottoms, walls and the module are held to it)", minimum=0.1,
+                                   maximum=1.2)
+    layer_height: float = param(0.2, "mm", "layer height; at most 0.8 nozzle_diameter (the usual slicer limit)",
+                                minimum=0.02, maximum=1.0)
+    oversize: float = param(0.1, "mm", "expected over-size of printed outlines, a normal offset adding material (bead "
+                            "squish and seam: FDM outlines come out about 0.1 mm fat per side, holes as much "
+                            "smaller); the 3D check judges contact on the outline grown by this and the tolerance "
+                            "study draws around it; measure yours with the clearance coupons",
+                            minimum=-0.5, maximum=0.5)
+    perimeters: int = param(2, "-", "least number of extrusion lines across a wall (the rim under the teeth, the cup "
+                            "wall, the races): each wall at least perimeters * nozzle_diameter thick", minimum=1,
+                            maximum=10)
+    coupon_steps: list[float] = param([-0.05, 0.0, 0.05, 0.1], "mm", "clearance coupons: each pair is cut with the "
+                                      "parts' print_clearance plus one of these (at least three, distinct)")
 
 
 @dataclass(frozen=True)
@@ -423,6 +454,7 @@ class DriveDesign:
     meshing: MeshingInputs = field(default_factory=MeshingInputs)
     export: ExportInputs = field(default_factory=ExportInputs)
     tolerance: ToleranceInputs = field(default_factory=ToleranceInputs)
+    print: PrintInputs = field(default_factory=PrintInputs)
     load: LoadInputs = field(default_factory=LoadInputs)
     rating: RatingInputs = field(default_factory=RatingInputs)
     materials: MaterialsTable = field(default_factory=MaterialsTable)
@@ -438,6 +470,11 @@ class DriveDesign:
             _ = self.ball_bearing  # balls that do not fit are input errors
 
     # --- primary -------------------------------------------------------
+    @property
+    def printed(self) -> bool:
+        """Some toothed part of the drive is printed (it has a print clearance): [print] applies."""
+        return self.flexspline.print_clearance > 0 or self.rigid.print_clearance > 0
+
     @property
     def module(self) -> float:
         return float(self.drive.module)
@@ -627,6 +664,15 @@ class DriveDesign:
             raise DesignError(("meshing.allowance_margin", "meshing.contact_tolerance"),
                               "the automatic flank allowance's margin must stay below the contact tolerance, or "
                               "the tightest teeth lose contact")
+        pr = self.print
+        if pr.layer_height > 0.8 * pr.nozzle_diameter:
+            raise DesignError(("print.layer_height", "print.nozzle_diameter"),
+                              f"layers of {pr.layer_height:g} mm need a nozzle of at least {pr.layer_height / 0.8:.3g} "
+                              f"mm (at most 0.8 nozzle_diameter), got {pr.nozzle_diameter:g} mm")
+        steps = pr.coupon_steps
+        if not (all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in steps)
+                and len(set(steps)) >= 3 and len(set(steps)) == len(steps)):
+            raise DesignError("print.coupon_steps", f"must be at least three distinct finite numbers, got {steps!r}")
         if self.cutter_teeth >= self.z_c - 4:
             raise DesignError("cutter.teeth",
                               f"the cutter needs clearly fewer teeth than the rigid spline ({self.z_c})")

@@ -36,6 +36,8 @@ from gearcad.design import DriveDesign
 from gearcad.geometry.chain import ProfileSet, compute_profiles
 from gearcad.geometry.roots import RootCurvature, check_root_curvature, root_curvatures
 from gearcad.output import OutputLayout, staged_output, write_json
+from gearcad.printing.checks import PrinterReport
+from gearcad.printing.stages import BomStage, CouponsStage, PrinterChecksStage, bom_report, printing_report
 from gearcad.report.html import write_html
 from gearcad.report.plots import plot_fit_error, plot_profiles, plot_root_curvature
 from gearcad.report.profiles import profile_report, write_profile_csvs
@@ -134,6 +136,9 @@ class BuildContext:
     reimport: Reimport | None = None  # STEP re-import workers running beside the stages
     background: dict[str, Forked] = field(default_factory=dict)  # forked checks running beside the stages
     report: dict[str, Any] = field(default_factory=dict)
+    printer: PrinterReport | None = None  # printer checks of a printed design
+    coupons: dict[str, Any] | None = None  # the clearance coupons written (report section)
+    bom: list[Any] | None = None  # the bill of materials' rows (gearcad.printing.bom.BomRow)
 
     def require_profiles(self) -> ProfileSet:
         assert self.profiles is not None, "the profile chain stage runs first"
@@ -162,6 +167,8 @@ class BuildContext:
             out += [f"3D: {f}" for f in interference_findings(self.interference_3d)]
         from gearcad.report.rating_section import rating_findings
 
+        if self.printer is not None:
+            out += self.printer.findings
         return out + rating_findings(self.rating)
 
 
@@ -553,6 +560,8 @@ BUILD_STAGES: list[Stage] = [
     *PROFILE_STAGES,
     MeshingAnalysis(),
     Rating(),
+    PrinterChecksStage(),
+    CouponsStage(),
     Solids(),
     StartInterference3D(),
     ExportStepStl(),
@@ -560,6 +569,7 @@ BUILD_STAGES: list[Stage] = [
     StartStepReimport(),
     Export3mfDxf(),
     CheckBrep(),
+    BomStage(),
     CheckMeshes(),
     CheckDxf(),
     Interference3D(),
@@ -599,12 +609,16 @@ def build_report(ctx: BuildContext) -> dict[str, Any]:
         rep["meshing"] = ctx.meshing
     if ctx.rating is not None:
         rep["rating"] = ctx.rating
+    if ctx.design.printed:
+        rep["printing"] = printing_report(ctx.design, ctx.printer, ctx.coupons)
     if ctx.interference_3d is not None:
         rep["interference_3d"] = ctx.interference_3d
     if ctx.deformed is not None:
         rep["deformed"] = ctx.deformed
     if ctx.glb is not None:
         rep["glb"] = ctx.glb
+    if ctx.bom is not None:
+        rep["bom"] = bom_report(ctx.bom)
     if ctx.parts is not None:
         parts = ctx.parts
         ex = ctx.design.export

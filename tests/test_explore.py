@@ -154,7 +154,7 @@ def test_error_draws_are_reproducible_and_follow_their_distributions():
               ([p for x in draws[:100] for p in x.pitch_mm], 0.0, t.pitch_std * m),
               ([x.rigid_flank_mm for x in draws], 0.0, t.rigid_flank_std * m),
               # the printed flexspline: flank error plus the print over-size
-              ([x.flexspline_flank_mm for x in draws], t.print_oversize_mean,
+              ([x.flexspline_flank_mm for x in draws], d.print.oversize,
                np.hypot(t.flexspline_flank_std * m, t.print_oversize_std))]
     for values, mean, std in checks:
         v = np.asarray(values)

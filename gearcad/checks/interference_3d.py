@@ -55,7 +55,7 @@ the axial slices.
   deviation from the deformed bore plus the field's z-interpolation error.
 
 * **Printed parts**: a toothed part with a ``print_clearance`` comes out of the
-  printer fat by about ``tolerance.print_oversize_mean`` (the clearance is there
+  printer fat by about ``print.oversize`` (the clearance is there
   to absorb it). Analysing the clearance-reduced outline as if printed exactly
   would find no contact where the printed drive meshes, so the verdicts are
   taken on the **as-printed** outlines (each such part's toothed surface grown
@@ -295,9 +295,9 @@ class DriveMeshes:
 
 
 def print_oversize(design) -> dict[str, float]:
-    """Expected over-size of the printed toothed surfaces (mm, normal): ``tolerance.print_oversize_mean`` for a
+    """Expected over-size of the printed toothed surfaces (mm, normal): ``print.oversize`` for a
     part with a print clearance (the clearance is there to absorb it), 0 for a part that is not printed."""
-    o = float(design.tolerance.print_oversize_mean)
+    o = float(design.print.oversize)
     return {"flexspline": o if design.flexspline.print_clearance > 0 else 0.0,
             "rigid_spline": o if design.rigid.print_clearance > 0 else 0.0}
 

@@ -27,7 +27,7 @@ offset. The errors
   error acts the same way; give the combined deviation.
 * **print over-size**: a part with ``print_clearance > 0`` is printed; its
   flanks carry the clearance (moved into the material, as built) and an
-  over-size ``~ N(print_oversize_mean, print_oversize_std)``, one per part.
+  over-size ``~ N(print.oversize, print_oversize_std)``, one per part.
 
 Sample ``i`` draws from its own generator seeded ``(seed, i)``: the same
 seed gives the same samples whatever the number of samples, workers or
@@ -100,7 +100,7 @@ def draw_errors(design: DriveDesign, index: int | None) -> ErrorDraw:
     flex = rng.normal(0.0, t.flexspline_flank_std * m)
     rigid = rng.normal(0.0, t.rigid_flank_std * m)
     pitch = rng.normal(0.0, t.pitch_std * m, design.z_f)
-    oversize = rng.normal(t.print_oversize_mean, t.print_oversize_std, 2)
+    oversize = rng.normal(design.print.oversize, t.print_oversize_std, 2)
     flex += oversize[0] if design.flexspline.print_clearance > 0 else 0.0
     rigid += oversize[1] if design.rigid.print_clearance > 0 else 0.0
     return ErrorDraw(index, float(w0), (float(offset[0]), float(offset[1])), float(flex), float(rigid),
@@ -221,7 +221,7 @@ class ToleranceStudy:
                 f"N(0, {t.flexspline_flank_std * m:.4g} mm), one per part, + adds material",
             "rigid-spline flank normal offset": f"N(0, {t.rigid_flank_std * m:.4g} mm), one per part",
             "pitch error per flexspline tooth": f"N(0, {t.pitch_std * m:.4g} mm) on the pitch circle, independent",
-            "print over-size": (f"N({t.print_oversize_mean:.4g}, {t.print_oversize_std:.4g} mm) on "
+            "print over-size": (f"N({self.design.print.oversize:.4g}, {t.print_oversize_std:.4g} mm) on "
                                 f"{' and '.join(printed)} (printed: print_clearance > 0)" if printed
                                 else "none (no part is printed: print_clearance = 0)"),
             "seed": str(t.seed),

@@ -130,6 +130,58 @@ def _rating_card(rating: dict[str, Any], folder: Path) -> list[str]:
     return out
 
 
+def _printing_section(report: dict[str, Any]) -> list[str]:
+    """Printer checks, flexspline strain, clearance coupons, print advice and the slicer's estimates."""
+    p = report.get("printing")
+    if not p:
+        return []
+    out = ["<h2>Printing</h2>",
+           f"<p>Printer: {_fmt(p['nozzle_diameter_mm'])} mm nozzle, {_fmt(p['layer_height_mm'])} mm layers, "
+           f"{p['perimeters']} perimeters; printed outlines expected {_fmt(p['oversize_mm'])} mm over size per side "
+           "(the 3D check judges contact as printed and interference as printed and as built).</p>"]
+    if p.get("checks"):
+        out.append(_table(["printer check", "value", "limit", "unit", "result", "keys"],
+                          [[c["check"], c["value"], c["limit"], c["unit"], ("check", c["passed"]),
+                            ", ".join(c["keys"])] for c in p["checks"]]))
+    s = p.get("flexspline_strain")
+    if s:
+        out.append(f"<p>Flexspline ({html.escape(s['material'])}): cyclic bending strain "
+                   f"{_fmt(100 * s['peak_strain'])} % against an allowable {_fmt(100 * s['allowable_strain'])} % "
+                   f"({html.escape(s['allowable_definition'])}); {html.escape(s['model'])}.</p>")
+    c = p.get("coupons")
+    if c:
+        out.append(f"<h3>Clearance coupons ({html.escape(c['folder'])}/)</h3><p>{html.escape(c['how_to_use'])}. "
+                   f"Gap: {html.escape(c['gap_definition'])}.</p>")
+        out.append(_table(["holes", "step (mm)", "flexspline clearance (mm)", "rigid clearance (mm)",
+                           "gap as designed (mm)", "gap as printed (mm)", "files"],
+                          [[r["holes"], r["step_mm"], r["flexspline_clearance_mm"], r["rigid_clearance_mm"],
+                            r["min_gap_as_designed_mm"], r["min_gap_as_printed_mm"],
+                            f"{r['flexspline']['file']}, {r['rigid_spline']['file']}"] for r in c["steps"]], 1))
+    if p.get("advice"):
+        out.append("<h3>How to print each part</h3>")
+        out.append(_table(["part", "orientation", "why", "seam", "notes"],
+                          [[a["part"], a["orientation"], a["reason"], a["seam"], "; ".join(a["notes"])]
+                           for a in p["advice"]], 5))
+    sl = p.get("slicing")
+    if sl:
+        out.append(f"<h3>Sliced by {html.escape(sl['slicer'])}</h3>")
+        out.append(_table(["file", "estimated time", "filament (g)", "filament (cm³)", "filament (m)"],
+                          [[f, r["estimated_time"], r["filament_g"], r["filament_cm3"], r["filament_m"]]
+                           for f, r in sl["files"].items()]))
+    return out
+
+
+def _bom_section(report: dict[str, Any]) -> list[str]:
+    bom = report.get("bom")
+    if not bom:
+        return []
+    rows = [[r["item"], r["quantity"], r["description"], r["standard"], r["material"], r["volume_cm3"], r["mass_g"],
+             r["note"]] for r in bom["rows"]]
+    return [f"<h2>Bill of materials ({html.escape(bom['file'])})</h2>",
+            _table(["item", "qty", "description", "standard", "material", "volume (cm³)", "mass (g)", "note"], rows,
+                   5)]
+
+
 def write_html(report: dict[str, Any], folder: Path) -> Path:
     """Write ``folder/report.html`` from the report dict and the plots already in ``folder/plots``."""
     drive = report.get("drive", {})
@@ -218,6 +270,8 @@ def write_html(report: dict[str, Any], folder: Path) -> Path:
                          f"{_fmt(w['from_major_axis_deg'])} deg from the major axis, z = {_fmt(w['z_mm'])} mm "
                          f"({_fmt(w['from_front_face_mm'])} mm from the front face).</p>")
 
+    parts += _printing_section(report)
+    parts += _bom_section(report)
     if report.get("parts"):
         parts.append("<h2>Parts</h2>")
         rows = []

@@ -1,0 +1,298 @@
+"""Printed prototypes (fast tier): printer checks, screws, clearance coupons, the [print] section.
+
+Each check is held to an independent figure (shapely for the lands, the thin-ring closed form for the
+strain, the polygon area for the coupons' volume, the exact offset rule for their gaps) and has a control.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import shapely
+import trimesh
+
+from gearcad.config import config_reference, design_from_dict, read_toml, template_path
+from gearcad.design import DriveDesign
+from gearcad.errors import CheckError, DesignError
+from gearcad.geometry.chain import compute_profiles
+from gearcad.geometry.curves import LineSegment, Profile, offset_profile, rotate
+from gearcad.printing.checks import built_rigid, land_widths, printer_checks
+from gearcad.printing.coupons import HEIGHT, coupon_pairs, mesh_gap, write_coupons
+from gearcad.printing.hardware import THREADS, choose_screw, iso4762_length
+from gearcad.printing.slicer import find_slicer, parse_gcode_estimates, slice_stl
+from tests.test_cli import run
+
+PRINTABLE = read_toml(template_path("printable"))
+
+
+def printable(**changes) -> DriveDesign:
+    """The printable template with ``{"section.key": value}`` changes."""
+    data = {k: dict(v) for k, v in PRINTABLE.items()}
+    for dotted, value in changes.items():
+        section, key = dotted.split(".")
+        data.setdefault(section, {})[key] = value
+    return design_from_dict(data)
+
+
+@pytest.fixture(scope="module")
+def printable_profiles():
+    return compute_profiles(printable())
+
+
+def _failed(design, ps=None, flexspline=None):
+    ps = ps or compute_profiles(design)
+    rep = printer_checks(design, flexspline or ps.flexspline, built_rigid(ps))
+    return {c.check: c for c in rep.checks if not c.passed}, rep
+
+
+def test_printable_template_passes_every_printer_check(printable_profiles):
+    failed, rep = _failed(printable_profiles.design, printable_profiles)
+    assert not failed, failed
+    names = {c.check for c in rep.checks}
+    assert {"module", "flexspline cup wall", "flexspline tip land", "rigid spline tooth-space bottom",
+            "flexspline bolt holes", "rigid bolt holes", "flexspline cyclic bending strain"} <= names
+    assert rep.findings == []
+
+
+def test_too_small_nozzle_is_flagged_naming_the_keys():
+    """Control: the default module 0.5 printed with the common 0.4 mm nozzle (it needs 0.25 mm)."""
+    d = design_from_dict({"flexspline": {"print_clearance": 0.05}, "rigid": {"print_clearance": 0.05}})
+    failed, rep = _failed(d)
+    assert "drive.module 0.5 mm is too small for print.nozzle_diameter 0.4 mm" in failed["module"].message
+    assert "m/2 = 0.25 mm" in failed["module"].message
+    d = design_from_dict({"flexspline": {"print_clearance": 0.05}, "rigid": {"print_clearance": 0.05},
+                          "print": {"nozzle_diameter": 0.25, "layer_height": 0.1}})
+    assert "module" not in _failed(d)[0]
+
+
+def test_thin_rim_is_flagged():
+    failed, _ = _failed(printable(**{"flexspline.rim_thickness": 0.8}))
+    c = failed["flexspline rim (as cut, after the print clearance)"]
+    assert c.value == pytest.approx(0.7) and c.limit == pytest.approx(0.8)
+    assert "flexspline.rim_thickness" in c.message and "print.perimeters" in c.message
+    assert "flexspline cup wall" in failed  # default wall = 0.8 rim
+
+
+def test_lands_against_shapely(printable_profiles):
+    """Oracle: the tooth's width at a radius as the arc length of that circle inside the tooth polygon (shapely)."""
+    d, ps = printable_profiles.design, printable_profiles
+    bead = 0.4
+    cut = offset_profile(ps.flexspline, -d.flexspline.print_clearance)
+    w = land_widths(cut, d.z_f, bead, internal=False)
+    pts = cut.sample(4000).points
+    tooth = shapely.Polygon(np.vstack([[0.0, 0.0], pts]))
+    pitch = 2 * math.pi / d.z_f
+
+    def arc_inside(region, radius):
+        a = np.linspace(-pitch, pitch, 40001)
+        circle = shapely.LineString(np.column_stack([radius * np.sin(a), radius * np.cos(a)]))
+        return region.intersection(circle).length
+
+    r_tip = w["tip_radius_mm"] - bead / 2
+    assert w["tip_land_mm"] == pytest.approx(arc_inside(tooth, r_tip), abs=2e-4)
+    r_root = w["root_radius_mm"] + bead / 2
+    window = shapely.Polygon(np.vstack([[0.0, 0.0], rotate(np.array([[0.0, 100.0]]), pitch / 2),
+                                        rotate(np.array([[0.0, 100.0]]), -pitch / 2)]))
+    space = window.difference(tooth)  # the two half spaces at the window's edges
+    assert w["space_bottom_mm"] == pytest.approx(arc_inside(space, r_root), abs=2e-4)
+
+
+def _triangle_tooth(d: DriveDesign) -> Profile:
+    """One pitch of a sharp-tipped tooth: root land, straight flanks meeting on +y at the tip circle."""
+    pitch = 2 * math.pi / d.z_f
+    r_root, r_tip = d.flexspline_root_radius, d.flexspline_tip_radius
+    corners = [rotate(np.array([[0.0, r_root]]), a)[0] for a in (pitch / 2, pitch / 4)]
+    pts = np.array([*corners, [0.0, r_tip], *(c * [-1.0, 1.0] for c in corners[::-1])])
+    segs = []
+    for a, b in zip(pts[:-1], pts[1:], strict=True):
+        t = (b - a) / np.linalg.norm(b - a)
+        segs.append(LineSegment(a, b, np.array([-t[1], t[0]]) * -1.0, "line"))
+    return Profile("triangle", segs)
+
+
+def test_sharp_tooth_tip_is_flagged(printable_profiles):
+    """Control: a tooth whose straight flanks meet in a point is narrower than a bead half a bead below its tip."""
+    ps = printable_profiles
+    sharp = _triangle_tooth(ps.design)
+    w = land_widths(sharp, ps.design.z_f, 0.4, internal=False)
+    assert w["tip_land_mm"] < 0.4
+    failed, rep = _failed(ps.design, ps, flexspline=sharp)
+    c = failed["flexspline tip land"]
+    assert c.value < 0.4 and "flexspline.addendum" in c.message and "print.nozzle_diameter" in c.message
+    assert rep.lands["flexspline"]["tip_land_mm"] == pytest.approx(c.value)
+
+
+def test_bolt_holes_too_small_for_their_thread_are_flagged():
+    """Control: M4 named for the 4.2 mm boss holes, which print about 4.0 mm (ISO 273 fine for M4: 4.3 mm)."""
+    failed, _ = _failed(printable(**{"flexspline.bolt_thread": "M4"}))
+    msg = failed["flexspline bolt holes"].message
+    assert "flexspline.bolt_thread = M4 needs a clearance hole of at least 4.3 mm" in msg
+    assert "flexspline.bolt_hole_diameter = 4.2 mm is too small (prints about 4.00 mm" in msg
+    assert "draw it at least 4.5 mm" in msg
+    failed, _ = _failed(printable(**{"rigid.bolt_hole_diameter": 2.3}))
+    assert "no ISO metric screw fits rigid.bolt_hole_diameter = 2.3 mm" in failed["rigid bolt holes"].message
+    assert not _failed(printable(**{"flexspline.bolt_thread": "M3"}))[0]
+
+
+def test_screw_choice_and_lengths():
+    s = choose_screw("k", "h", "auto", 8, 4.2, 0.1, 6.0)  # prints 4.0 mm: M3 (medium 3.4), not M4 (4.5)
+    assert s.thread is THREADS["M3"] and s.length == 12 and s.designation == "ISO 4762 M3 x 12"
+    assert choose_screw("k", "h", "auto", 8, 4.2, 0.0, 6.0).thread is THREADS["M3"]  # 4.2 < 4.5 still
+    assert choose_screw("k", "h", "auto", 8, 4.5, 0.0, 6.0).thread is THREADS["M4"]
+    assert iso4762_length(10.0) == 10 and iso4762_length(10.01) == 12 and iso4762_length(181) == 200
+    with pytest.raises(ValueError):
+        iso4762_length(201)
+    for t in THREADS.values():  # ISO 273: fine < medium < coarse, all beyond the thread
+        assert t.diameter < t.hole_fine < t.hole_medium < t.hole_coarse
+
+
+def test_flexspline_strain_against_the_thin_ring_formula(printable_profiles):
+    """Oracle: eps = (t/2) 3 w0 / r_m^2 at the major axis (linear thin ring, cosine deformation)."""
+    d = printable_profiles.design
+    _, rep = _failed(d, printable_profiles)
+    s = rep.strain
+    t = s["rim_thickness_mm"]
+    r_m = d.flexspline_root_radius - d.flexspline.print_clearance - t / 2
+    closed = (t / 2) * 3 * d.w0 / r_m**2
+    assert s["peak_strain"] == pytest.approx(closed, rel=0.02)
+    assert s["allowable_strain"] == pytest.approx(12.5 / 2000.0)  # PETG's table fatigue strength over E
+    assert s["material"] == "petg"
+
+
+def test_brittle_material_strain_is_flagged():
+    """Control: a user material with a tenth of PETG's fatigue strength is named with both figures."""
+    data = {k: dict(v) for k, v in PRINTABLE.items()}
+    data["flexspline"]["material"] = "weak"
+    data["materials"] = {"weak": {"youngs_modulus": 2000.0, "poisson_ratio": 0.38, "ultimate": 50.0,
+                                  "yield_strength": 45.0, "endurance": 1.0, "endurance_cycles": 1e7,
+                                  "contact_allowable": 30.0, "density": 1270.0}}
+    d = design_from_dict(data)
+    failed, _ = _failed(d)
+    msg = failed["flexspline cyclic bending strain"].message
+    assert "flexspline.material 'weak' allows (0.050 %" in msg and "bends 0.06" in msg
+
+
+def test_print_section_inputs():
+    with pytest.raises(DesignError, match=r"tolerance.print_oversize_mean: moved to print.oversize"):
+        design_from_dict({"tolerance": {"print_oversize_mean": 0.1}})
+    with pytest.raises(DesignError, match=r"print.layer_height.*at most 0.8 nozzle_diameter"):
+        design_from_dict({"print": {"layer_height": 0.35}})
+    with pytest.raises(DesignError, match="print.coupon_steps"):
+        design_from_dict({"print": {"coupon_steps": [0.0, 0.1]}})
+    with pytest.raises(DesignError, match="flexspline.bolt_thread"):
+        design_from_dict({"flexspline": {"bolt_thread": "M7"}})
+    assert not DriveDesign().printed and printable().printed
+    ref = config_reference()
+    for key in ("print.nozzle_diameter", "print.layer_height", "print.oversize", "print.perimeters",
+                "print.coupon_steps", "flexspline.bolt_thread"):
+        assert f"`{key}`" in ref
+
+
+def test_coupons_volumes_marks_and_gaps(printable_profiles, tmp_path):
+    d, ps = printable_profiles.design, printable_profiles
+    rep = write_coupons(d, ps.flexspline, built_rigid(ps), tmp_path)
+    steps = rep["steps"]
+    assert len(steps) >= 3 and [s["step_mm"] for s in steps] == sorted(d.print.coupon_steps)
+    for k, s in enumerate(steps, 1):
+        for part in ("flexspline", "rigid_spline"):
+            clearance = s["flexspline_clearance_mm" if part == "flexspline" else "rigid_clearance_mm"]
+            f = s[part]
+            assert f"clearance{clearance:.2f}mm" in f["file"] and f"step{s['step_mm']:+.2f}" in f["file"]
+            mesh = trimesh.load(tmp_path / f["file"])
+            assert mesh.is_watertight and mesh.is_winding_consistent
+            assert mesh.volume == pytest.approx(f["volume_mm3"], rel=1e-6)
+            assert mesh.extents[2] == pytest.approx(HEIGHT)
+            assert 2 * HEIGHT * 100 < f["volume_mm3"] < 3000  # a few cm^3 at most: minutes to print
+        assert s["holes"] == k
+    pairs = coupon_pairs(d, ps.flexspline, built_rigid(ps))
+    for flex, ring in pairs:
+        # the step number is marked: one hole per number in the handle
+        assert len(flex.shape.interiors) == flex.number and len(ring.shape.interiors) == ring.number
+        # volume = polygon area x height (shapely, independent of the mesh)
+        row = steps[flex.number - 1]
+        assert row["flexspline"]["volume_mm3"] == pytest.approx(flex.shape.area * HEIGHT, rel=1e-3)
+    # both outlines move by the step along their normals: the gap grows by twice the step (exact for offsets)
+    gaps = [s["min_gap_as_designed_mm"] for s in steps]
+    for s, g in zip(steps, gaps, strict=True):
+        assert g - gaps[1] == pytest.approx(2 * (s["step_mm"] - steps[1]["step_mm"]), abs=2e-3)
+        assert s["min_gap_as_printed_mm"] == pytest.approx(g - 2 * d.print.oversize)
+    # as designed, the template's own clearance (step 0) leaves a gap; as printed it is nearly closed
+    zero = steps[[s["step_mm"] for s in steps].index(0.0)]
+    assert 0.0 < zero["min_gap_as_printed_mm"] < 0.05 < zero["min_gap_as_designed_mm"]
+
+
+def test_coupon_gap_against_shapely(printable_profiles):
+    """Oracle: at one rolling position the gap equals shapely's polygon distance of the placed bands."""
+    d, ps = printable_profiles.design, printable_profiles
+    flex, ring = coupon_pairs(d, ps.flexspline, built_rigid(ps))[1]
+    pitch = 360.0 / d.z_f
+    want = min(shapely.affinity.translate(shapely.affinity.rotate(flex.toothed, a, origin=(0, 0)), 0.0,
+                                          d.center_distance)
+               .distance(shapely.affinity.rotate(ring.toothed, a * d.z_f / d.z_c, origin=(0, 0)))
+               for a in (-pitch / 2, 0.0, pitch / 2))
+    assert mesh_gap(d, flex, ring, angles=3) == pytest.approx(want, abs=1e-6)
+    # control: pushed 0.3 mm deeper the pair overlaps and the gap is negative
+    deeper = d.center_distance + 0.3
+    moved = shapely.affinity.translate(flex.toothed, 0.0, deeper)
+    assert moved.intersects(ring.toothed)
+    pushed = replace(d, rigid=replace(d.rigid, center_distance=deeper))
+    assert mesh_gap(pushed, flex, ring, angles=3) < 0
+
+
+def test_coupons_cli(tmp_path):
+    out = tmp_path / "c"
+    r = run("coupons", str(template_path("printable")), "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    assert "8 coupons, steps -0.05, +0, +0.05, +0.1 mm" in r.stdout
+    rep = json.loads((out / "coupons.json").read_text(encoding="utf-8"))
+    assert rep["name"] == "printable" and len(list(out.glob("*.stl"))) == 8
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[print]\ncoupon_steps = [0.0, 0.0, 0.1]\n', encoding="utf-8")
+    r = run("coupons", str(bad), "--out", str(tmp_path / "bad"))
+    assert r.returncode == 2 and "print.coupon_steps" in r.stderr and not (tmp_path / "bad").exists()
+
+
+GCODE_TAIL = """G1 X10 Y10 E0.5
+; filament used [mm] = 1234.50
+; filament used [cm3] = 2.97
+; total filament used [g] = 3.77
+; estimated printing time (normal mode) = 12m 3s
+"""
+
+
+def test_gcode_estimates_are_read_from_the_comments():
+    est = parse_gcode_estimates(GCODE_TAIL)
+    assert est == {"estimated_time": "12m 3s", "filament_m": pytest.approx(1.2345), "filament_cm3": 2.97,
+                   "filament_g": 3.77}
+    with pytest.raises(CheckError, match="estimated time"):  # control: a truncated file
+        parse_gcode_estimates(GCODE_TAIL.rsplit(";", 1)[0])
+
+
+@pytest.mark.cad
+@pytest.mark.skipif(find_slicer() is None, reason="prusa-slicer not installed (.ci/run installs it)")
+def test_prusaslicer_slices_a_coupon_pair_and_rejects_a_corrupted_stl(printable_profiles, tmp_path):
+    """Real client: a coupon pair sliced in minutes of print; control: 10 facets fewer and PrusaSlicer objects."""
+    d, ps = printable_profiles.design, printable_profiles
+    rep = write_coupons(d, ps.flexspline, built_rigid(ps), tmp_path)
+    slicer = find_slicer()
+    assert slicer is not None
+    for part in ("flexspline", "rigid_spline"):
+        stl = tmp_path / rep["steps"][1][part]["file"]
+        done = slice_stl(slicer, stl, tmp_path / f"{part}.gcode", ["--nozzle-diameter", "0.4", "--layer-height", "0.2"])
+        assert done.info["manifold"] == "yes" and done.gcode.stat().st_size > 10_000
+        minutes = sum(int(v) * {"h": 60, "m": 1, "s": 1 / 60}[u] for v, u in re.findall(r"(\d+)([hms])",
+                                                                                        done.estimated_time))
+        assert 0 < minutes < 30 and 0 < done.filament_cm3 < 5, done
+    stl = tmp_path / rep["steps"][1]["flexspline"]["file"]
+    raw = stl.read_bytes()
+    n = int(np.frombuffer(raw[80:84], "<u4")[0])
+    bad = tmp_path / "corrupted.stl"
+    bad.write_bytes(raw[:80] + np.uint32(n - 10).tobytes() + raw[84 + 10 * 50:])
+    with pytest.raises(CheckError, match="manifold = no"):
+        slice_stl(slicer, bad, tmp_path / "bad.gcode", [])
+    assert not (tmp_path / "bad.gcode").exists()
