@@ -128,7 +128,7 @@ def task_rating(z_f: int) -> dict:
 
 
 def task_sweep_point_auto(z_f: int) -> dict:
-    """The same with ``rigid.flank_allowance = "auto"``: the search runs two analyses and a bound."""
+    """The same with ``rigid.flank_allowance = "auto"``: the search runs an estimate, one analysis and a bound."""
     return task_sweep_point(z_f, "auto")
 
 

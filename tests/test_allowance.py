@@ -109,7 +109,9 @@ def test_the_bracket_is_closed_from_below_by_a_bound(auto):
     assert bound < fa.margin * m
     whole = _given(below).meshing.min_backlash
     assert whole <= bound + 1e-12 and whole < fa.margin * m
-    assert len(fa.tried) == 2  # a far first guess, then one whole analysis just past the root
+    assert len(fa.tried) == 1  # a far first guess (estimated), then one whole analysis just past the root
+    first, estimate = fa.first_guess
+    assert estimate == pytest.approx(_given(first).meshing.min_backlash, abs=1e-12)  # exact here (an upper bound)
 
 
 SIXTY_AT_15 = {"drive": {"module": 0.5, "flexspline_teeth": 60, "rigid_teeth": 62},

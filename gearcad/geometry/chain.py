@@ -43,7 +43,13 @@ from gearcad.geometry.generation import (
     trim_inside,
     trim_outside,
 )
-from gearcad.geometry.meshing import MeshingAnalysis, analyse_drive, drive_meshing_model, min_backlash_bound
+from gearcad.geometry.meshing import (
+    MeshingAnalysis,
+    analyse_drive,
+    drive_meshing_model,
+    min_backlash_bound,
+    min_backlash_estimate,
+)
 
 __all__ = ["ConjugatePair", "FlankAllowance", "ProfileSet", "compute_profiles", "conjugate_pair", "fit_frame_offset"]
 
@@ -67,6 +73,9 @@ class FlankAllowance:
             analysis: ``backlash_mm`` is an upper bound of that allowance's smallest backlash (see
             :func:`~gearcad.geometry.meshing.min_backlash_bound`), below the margin; None if a
             whole analysis closed it.
+        first_guess: ``(allowance, backlash_mm)`` of the first guess, whose smallest backlash is
+            estimated from a fraction of the cycle's angles (an upper bound, see
+            :func:`~gearcad.geometry.meshing.min_backlash_estimate`) to aim the first whole analysis.
     """
 
     value: float
@@ -76,6 +85,7 @@ class FlankAllowance:
     tried: tuple[tuple[float, float], ...] = ()
     tolerance: float = 0.0
     bound: tuple[float, float] | None = None
+    first_guess: tuple[float, float] | None = None
 
 
 @dataclass
@@ -331,7 +341,11 @@ def _auto_flank_allowance(design: DriveDesign) -> ProfileSet:
     A bracketing search ends when the bracket ``[lo, hi]`` with ``f(lo) < 0 <= f(hi)`` is narrower
     than :data:`ALLOWANCE_TOLERANCE`; the answer is ``hi``, so the margin always holds. Each step is
     a linear prediction from the slope ``m`` aimed half a tolerance past the root (bisection where a
-    prediction leaves the bracket), so a far first guess is followed by an ``hi`` just past the root.
+    prediction leaves the bracket). The far first guess is not analysed whole: its smallest backlash is
+    estimated from about a quarter of the work (an upper bound, exact when the tightest placement lies
+    next to the tightest of every sixth angle, see :func:`~gearcad.geometry.meshing.min_backlash_estimate`),
+    so the first whole analysis is usually an ``hi`` just past the root; where the estimate was high,
+    that analysis is a ``lo`` and the next one, aimed from it, the ``hi``.
     That ``hi`` is closed from below without a second whole analysis: at ``hi - 0.99 tolerance`` the
     placements where ``hi``'s analysis found its smallest backlashes are measured again, an upper
     bound of the smallest backlash there (:func:`~gearcad.geometry.meshing.min_backlash_bound`);
@@ -375,6 +389,13 @@ def _auto_flank_allowance(design: DriveDesign) -> ProfileSet:
     hi: tuple[float, float] | None = None
     bound: tuple[float, float] | None = None
     x = _ALLOWANCE_START
+    first = profiles(x)
+    guess = (x, min_backlash_estimate(first.design, first.flexspline, first.rigid_fitted))
+    if np.isfinite(guess[1]):
+        fx = guess[1] - margin * m
+        if fx < 0:  # an upper bound below the margin: a valid lower end of the bracket
+            lo = (x, fx)
+        x = min(max(x - fx / m + 0.5 * ALLOWANCE_TOLERANCE, 0.0), limit)
     for _ in range(40):
         fx = excess(x)
         if fx >= 0:
@@ -396,20 +417,22 @@ def _auto_flank_allowance(design: DriveDesign) -> ProfileSet:
         if lo is not None and hi is not None and not lo[0] < x < hi[0]:
             x = 0.5 * (lo[0] + hi[0])
         elif hi is None and lo is not None and lo[0] >= limit:
-            raise DesignError("rigid.flank_allowance", _no_allowance_frees(*results[lo[0]], margin, tried))
+            raise DesignError("rigid.flank_allowance", _no_allowance_frees(*results[lo[0]], margin, guess, tried))
         x = min(max(x, 0.0), limit)
     else:
         raise DesignError("rigid.flank_allowance", f"auto: the allowance search did not converge (tried {tried})")
     assert hi is not None  # every break above has one
     ps = results[hi[0]][0]
     ps.flank_allowance = FlankAllowance(hi[0], True, margin, hi[1] + margin * m, tuple(tried),
-                                        0.0 if lo is None else hi[0] - lo[0], bound)
+                                        0.0 if lo is None else hi[0] - lo[0], bound,
+                                        guess if np.isfinite(guess[1]) else None)
     return ps
 
 
-def _no_allowance_frees(ps: ProfileSet, an: MeshingAnalysis, margin: float, tried: list[tuple[float, float]]) -> str:
+def _no_allowance_frees(ps: ProfileSet, an: MeshingAnalysis, margin: float, guess: tuple[float, float],
+                        tried: list[tuple[float, float]]) -> str:
     """Why even the largest allowance is not enough (``an``: the analysis at it): where the smallest backlash
-    remains, and what it would need."""
+    remains, and what it would need (the slope from the first guess, or the first whole analysis, to it)."""
     m = ps.design.module
     limit = float(ps.design.rigid.flank_allowance)
     worst = an.tightest
@@ -428,7 +451,7 @@ def _no_allowance_frees(ps: ProfileSet, an: MeshingAnalysis, margin: float, trie
                  f"{np.degrees(at.from_major_axis):.1f} deg from the major axis")
     state = (f"an overlap of {-b / m:.4f} m ({-b * 1e3:.1f} um)" if b < 0 else
              f"a backlash of {b / m:.4f} m, less than meshing.allowance_margin = {margin} m")
-    (a0, b0), (a1, b1) = tried[0], tried[-1]
+    (a0, b0), (a1, b1) = (tried[0] if len(tried) > 1 or not np.isfinite(guess[1]) else guess), tried[-1]
     slope = (b1 - b0) / ((a1 - a0) * m) if a1 != a0 else float("nan")
     need = limit + (margin * m - b) / m
     return (f"auto: even the largest allowance, {limit:g} m, leaves {state}{where}; the smallest backlash grows by "

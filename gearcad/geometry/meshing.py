@@ -72,6 +72,7 @@ __all__ = [
     "analyse_sections",
     "drive_meshing_model",
     "min_backlash_bound",
+    "min_backlash_estimate",
     "summarise",
 ]
 
@@ -805,19 +806,56 @@ def min_backlash_bound(model: MeshingModel, like: MeshingAnalysis) -> float:
     analysis of a drive with the same sections, angles and tolerances, e.g. the same drive with
     another flank allowance) found that section's smallest backlash. A placement's figures do not
     depend on the other placements analysed with it, so the smallest over these placements is at
-    least the smallest over the whole cycle. NaN if no tooth at those angles reaches into the ring.
+    least the smallest over the whole cycle. No interference areas are computed. NaN if no tooth at those
+    angles reaches into the ring.
     """
     smallest = np.inf
     for summary in like.sections:
         if summary.min_backlash_at is None:
             continue
         res = analyse_meshing(model.with_deformation(model.deformation.scaled(summary.section.scale)),
-                              np.array([summary.min_backlash_at.omega]), like.contact_tolerance,
-                              like.interference_tolerance)
+                              np.array([summary.min_backlash_at.omega]), like.contact_tolerance, np.inf)
         b = res.backlash
         if np.isfinite(b).any():
             smallest = min(smallest, float(np.nanmin(b)))
     return smallest if np.isfinite(smallest) else float("nan")
+
+
+def min_backlash_estimate(design: DriveDesign, flexspline: Profile, rigid: Profile, coarse: int = 6,
+                          candidates: int = 2) -> float:
+    """The smallest backlash :func:`analyse_drive` would find (mm), from about a quarter of its work.
+
+    Each section is measured at every ``coarse``-th wave-generator angle of the cycle, then at every
+    angle around the ``candidates`` angles with the smallest backlash. A tooth's phase moves on by one
+    fine step per angle, so those angles hold every placement whose phase lies between the tightest
+    coarse placements' neighbours. The measured placements are a subset of the analysis' (the same
+    angles, bit for bit), so the estimate is an upper bound, and it is the analysis' value whenever the
+    tightest placement lies next to a candidate (every shipped template and the 200/202 drives at 18
+    to 22 degrees). No interference areas are computed. NaN if no tooth reaches into the ring.
+    """
+    mi, m = design.meshing, design.module
+    fd = design.dimensions.flexspline
+    model = drive_meshing_model(design, flexspline, rigid)
+    angles = mi.angles
+    omegas = np.arange(angles) * (2.0 * np.pi / model.z_c) / angles  # as analyse_sections
+    every = np.arange(0, angles, coarse)
+    steps = np.arange(-coarse + 1, coarse)
+    smallest = np.inf
+    for section in CupSections(fd.length, fd.face_width).sections():
+        scaled = model.with_deformation(model.deformation.scaled(section.scale))
+        per_angle = _min_per_angle(analyse_meshing(scaled, omegas[every], mi.contact_tolerance * m, np.inf))
+        picked = every[np.argsort(per_angle, kind="stable")[:candidates]]
+        around = np.setdiff1d(np.unique((picked[:, None] + steps[None, :]) % angles), every)
+        if len(around):
+            per_angle = np.r_[per_angle, _min_per_angle(analyse_meshing(scaled, omegas[around],
+                                                                        mi.contact_tolerance * m, np.inf))]
+        smallest = min(smallest, float(per_angle.min()))
+    return smallest if np.isfinite(smallest) else float("nan")
+
+
+def _min_per_angle(res: SweepResult) -> np.ndarray:
+    """Smallest backlash at each angle of a sweep (inf where no tooth is in reach)."""
+    return np.where(np.isfinite(res.backlash), res.backlash, np.inf).min(axis=1)
 
 
 def drive_meshing_model(design: DriveDesign, flexspline: Profile, rigid: Profile,

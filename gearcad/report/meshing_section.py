@@ -139,9 +139,13 @@ def allowance_report(ps: ProfileSet, an: MeshingAnalysis) -> dict[str, Any]:
             "search": {
                 "what": "smallest allowance per flank whose rear, middle and front sections keep at least the "
                         "margin of backlash over the whole cycle; bracketing root search on the 2D meshing analysis "
-                        "(the smallest backlash grows by m per module of allowance)",
+                        "(the smallest backlash grows by m per module of allowance); tried: the whole analyses",
                 "bracket_m": fa.tolerance,
                 "tried": [{"allowance_m": a, "min_backlash_mm": b} for a, b in fa.tried],
+                "first_guess": None if fa.first_guess is None else {
+                    "allowance_m": fa.first_guess[0], "min_backlash_estimate_mm": fa.first_guess[1],
+                    "what": "every sixth angle, then every angle around the two tightest: an upper bound of the "
+                            "smallest backlash, which aims the first whole analysis"},
                 "closed_below_by": None if fa.bound is None else {
                     "allowance_m": fa.bound[0], "min_backlash_at_most_mm": fa.bound[1],
                     "what": "the angles of the chosen allowance's smallest backlash, measured again at this "
