@@ -19,6 +19,12 @@ settings.register_profile("deep", max_examples=400, deadline=None)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 
+def pytest_report_header(config):
+    from tests.sweeps import SWEEP_SEED
+
+    return f"gearcad property sweeps: GEARCAD_SWEEP_SEED={SWEEP_SEED} (set it to repeat this run's random designs)"
+
+
 @pytest.fixture(scope="session")
 def default_design() -> DriveDesign:
     return DriveDesign()

@@ -1,62 +1,40 @@
-"""Parameter sweeps over the design space: each case works with the invariants, or fails with a clear error."""
+"""Property sweeps over the design space: each design keeps the chain's invariants, or fails with a clear error.
+
+The grid covers the corners (module, tooth count, tooth difference, pressure angle); the seeded random
+designs (tests/sweeps.py: GEARCAD_SWEEP_SEED, a new one per run, printed in the pytest header and in
+every failure) add profile shift, CTC-direct flexsplines, the kinematic conjugate, elliptical
+deformation, the deformation coefficient and cup/hat. A DesignError is allowed for at most
+MAX_ERROR_FRACTION of the random designs.
+"""
 
 from __future__ import annotations
 
+import copy
 import itertools
-import math
+from dataclasses import replace
 
-import numpy as np
 import pytest
-from hypothesis import given
-from hypothesis import strategies as st
 
 from gearcad.design import DriveDesign, DriveInputs, FlexsplineInputs, HobInputs, RigidInputs
 from gearcad.errors import DesignError
 from gearcad.geometry.chain import compute_profiles
-from gearcad.geometry.curves import self_intersections
+from gearcad.geometry.curves import Profile
+from tests.sweeps import SWEEP_SEED, SweepCase, check_chain, check_profile, heights, random_case
 
-
-def check_invariants(ps) -> None:
-    d = ps.design
-    m = d.module
-    for name in ("flexspline", "rigid_theoretical", "rigid_fitted", "cutter"):
-        prof = getattr(ps, name)
-        for a, b in zip(prof.segments[:-1], prof.segments[1:]):
-            assert np.linalg.norm(a.end - b.start) <= 1e-9 * max(1.0, m * d.z_c), (name, a.label, b.label)
-        pts = prof.sample(1200).points
-        assert np.all(np.isfinite(pts)), name
-        np.testing.assert_allclose(pts[::-1] * [-1, 1], pts, atol=1e-9 * max(1.0, m * d.z_c))
-        assert not self_intersections(pts), name
-    # involute from the straight flank
-    rb = d.flexspline_pitch_radius * math.cos(d.rack.pressure_angle)
-    s = ps.flexspline.sample(1200)
-    p = s.points[(s.labels == "line") & (s.points[:, 0] < 0)]
-    if len(p) > 3:
-        r = np.hypot(*p.T)
-        a = np.arccos(np.clip(rb / r, -1, 1))
-        c = np.arctan2(p[:, 1], p[:, 0]) + np.tan(a) - a
-        assert (r * np.abs(c - c[0])).max() <= 1e-8 * max(1.0, m)
-    assert ps.roundtrip_max <= 1e-8 * max(1.0, m)
-    assert max(ps.rigid_fit.curve.tangency_errors().values()) <= 1e-9
-    assert ps.rigid_fit.rms < 5e-3 * m
-
-
-def heights(alpha: float) -> dict[str, float]:
-    """Tooth heights (modules) that keep the CTC hob unpointed: steeper flanks need shorter teeth.
-
-    Linear between a 20-degree set (the defaults) and a 35-degree set.
-    """
-    t = min(max((alpha - 20.0) / 15.0, 0.0), 1.0)
-    lerp = lambda a, b: a + t * (b - a)  # noqa: E731
-    return {"hob_addendum": lerp(0.9, 0.68), "hob_dedendum": lerp(0.95, 0.7),
-            "flex_addendum": lerp(0.8, 0.55), "rigid_addendum": lerp(0.75, 0.55)}
+# Random designs per run, and the largest fraction of them that may be input errors. The generator's
+# ranges give about 15% (measured over seeds 1-3, 220 designs): kappa below cos(pressure angle) (no
+# internal-gear conjugate), pointed rigid tips at steep flanks, collapsed CTC fits; 35% is 3 standard
+# deviations above that at 40 designs.
+RANDOM_DESIGNS = 40
+MAX_ERROR_FRACTION = 0.35
 
 
 def run_case(module, z_f, dz, alpha, scaled=True):
     h = heights(alpha) if scaled else heights(20.0)
     try:
         design = DriveDesign(drive=DriveInputs(module=module, flexspline_teeth=z_f, rigid_teeth=z_f + dz),
-                             hob=HobInputs(pressure_angle=alpha, addendum=h["hob_addendum"], dedendum=h["hob_dedendum"]),
+                             hob=HobInputs(pressure_angle=alpha, addendum=h["hob_addendum"],
+                                           dedendum=h["hob_dedendum"]),
                              flexspline=FlexsplineInputs(addendum=h["flex_addendum"]),
                              # the chain's invariants at a given allowance: "auto" adds a meshing analysis, and
                              # rejects a design no allowance makes interference-free (60/62 at 15 degrees: the
@@ -64,12 +42,17 @@ def run_case(module, z_f, dz, alpha, scaled=True):
                              rigid=RigidInputs(addendum=h["rigid_addendum"], flank_allowance=0.01))
         ps = compute_profiles(design)
     except DesignError as err:
-        msg = str(err)
-        assert err.keys and all("." in k for k in err.keys), msg
-        assert "nan" not in msg.lower()
-        return "error", msg
-    check_invariants(ps)
+        check_design_error(err)
+        return "error", str(err)
+    check_chain(ps)
     return "ok", ps
+
+
+def check_design_error(err: DesignError) -> None:
+    """An input error names its config keys and no NaN."""
+    msg = str(err)
+    assert err.keys and all("." in k for k in err.keys), msg
+    assert "nan" not in msg.lower(), msg
 
 
 GRID = list(itertools.product([0.1, 0.5, 2.0], [60, 200, 320], [2, 4], [15.0, 20.0, 27.0, 35.0]))
@@ -88,12 +71,104 @@ def test_default_heights_too_tall_for_steep_flanks(alpha):
     assert status == "error" and "hob.addendum" in info
 
 
-@given(
-    module=st.floats(0.1, 2.0),
-    z_f=st.integers(60, 320),
-    dz=st.sampled_from([2, 4]),
-    alpha=st.floats(15.0, 35.0),
-)
-def test_random_designs(module, z_f, dz, alpha):
-    status, info = run_case(module, z_f, dz, alpha)
-    assert status == "ok", info
+def test_random_designs_keep_the_chain_invariants():
+    """Seeded random designs: every valid one keeps every invariant; few are input errors; none crashes."""
+    failures, errors = [], []
+    for index in range(RANDOM_DESIGNS):
+        case = random_case(SWEEP_SEED, index)
+        try:
+            ps = compute_profiles(case.design())
+        except DesignError as err:
+            try:
+                check_design_error(err)
+            except AssertionError as bad:
+                failures.append(f"{case}\n-> bad DesignError: {bad}")
+            errors.append(f"{case.index}: {err}")
+            continue
+        except Exception as crash:
+            failures.append(f"{case}\n-> {type(crash).__name__}: {crash}")
+            continue
+        try:
+            check_chain(ps)
+        except AssertionError as broken:
+            failures.append(f"{case}\n-> {broken}")
+    assert not failures, "\n\n".join(failures)
+    assert len(errors) <= MAX_ERROR_FRACTION * RANDOM_DESIGNS, (
+        f"GEARCAD_SWEEP_SEED={SWEEP_SEED}: {len(errors)} of {RANDOM_DESIGNS} designs are input errors:\n"
+        + "\n".join(errors))
+
+
+def test_sweep_cases_are_seeded():
+    a, b = random_case(7, 3), random_case(7, 3)
+    assert a.tables == b.tables and a.toml() == b.toml()
+    assert random_case(8, 3).tables != a.tables
+    # the printed tables rebuild the same design
+    assert SweepCase(7, 3, copy.deepcopy(a.tables)).design() == a.design()
+
+
+# --- the chain defects the sweeps found: each now an input error naming its keys -------------------------
+
+def test_kappa_below_cos_alpha_has_no_internal_gear_conjugate():
+    """kappa 0.9 on the default design left a 0.388 mm hole between the tip and root arcs of the theoretical
+    rigid spline (the rolling radius 0.9 r lies inside the flank's base circle r cos 20 deg)."""
+    design = DriveDesign(drive=DriveInputs(deformation_coefficient=0.9), rigid=RigidInputs(flank_allowance=0.01))
+    with pytest.raises(DesignError, match=r"hole of 0\.388\d mm") as err:
+        compute_profiles(design)
+    assert "drive.deformation_coefficient" in err.value.keys and "1.044" in str(err.value)
+    # the bound it names holds: 1.045 times kappa has a joined conjugate
+    ok = replace(design, drive=replace(design.drive, deformation_coefficient=0.9 * 1.045))
+    check_chain(compute_profiles(ok))
+
+
+def test_kinematic_conjugate_with_a_hole_is_an_input_error():
+    """The kinematic envelope loses contact the same way (NaN segments before: a crash in the sampling)."""
+    case = random_case(3, 36)  # module 0.6038, 62/66, 15.4 deg, kappa 0.933, shift -0.168, elliptical
+    assert case.tables["rigid"]["conjugate"] == "kinematic"
+    with pytest.raises(DesignError, match="kinematic envelope") as err:
+        compute_profiles(case.design())
+    assert "drive.deformation_coefficient" in err.value.keys
+
+
+def test_collapsed_ctc_fit_is_an_input_error():
+    """kappa 1.074 with profile shift 0.364: the CTC fit's tangent line shrank to 8e-7 m (tangency ill-conditioned,
+    rms 0.017 m); with either alone the fit is sound."""
+    case = random_case(2, 29)
+    with pytest.raises(DesignError, match="common tangent shrinks") as err:
+        compute_profiles(case.design())
+    assert {"drive.deformation_coefficient", "hob.profile_shift"} <= set(err.value.keys)
+    for key, value in (("profile_shift", 0.0), ("deformation_coefficient", 1.0)):
+        tables = copy.deepcopy(case.tables)
+        tables["drive" if key == "deformation_coefficient" else "hob"][key] = value
+        tables["rigid"]["addendum"] = 0.75 - tables["hob"]["profile_shift"]
+        check_chain(compute_profiles(SweepCase(0, 0, tables).design()))
+
+
+# --- controls: each invariant of check_chain catches the fault it is for ----------------------------------
+
+def _faulty(ps, **changes):
+    out = copy.copy(ps)
+    out.__dict__.update(changes)
+    return out
+
+
+def test_chain_invariants_catch_their_faults(default_profiles):
+    ps = default_profiles
+    check_chain(ps)
+    segs = list(ps.rigid_theoretical.segments)
+    k = next(i for i, s in enumerate(segs) if s.label == "line")
+    gap = Profile(ps.rigid_theoretical.name, segs[:k] + [segs[k].sub(0.01, 1.0)] + segs[k + 1:])
+    with pytest.raises(AssertionError, match="do not meet"):
+        check_chain(_faulty(ps, rigid_theoretical=gap))
+    # a tooth space one land short is not one pitch wide
+    short = Profile("rigid_fitted", list(ps.rigid_fitted.segments[1:]))
+    with pytest.raises(AssertionError, match="half a pitch"):
+        check_profile(short, ps.design.z_c, ps.design.module * ps.design.z_c)
+    with pytest.raises(AssertionError):
+        check_chain(_faulty(ps, roundtrip_max=1e-6))
+    half = list(ps.rigid_regenerated_half)
+    with pytest.raises(AssertionError, match="rigid_regenerated_half"):
+        check_chain(_faulty(ps, rigid_regenerated_half=half[:1] + half[2:]))
+    # profiles whose tip circle is not the design's (the design asks for 0.001 m more addendum)
+    taller = replace(ps.design, flexspline=replace(ps.design.flexspline, addendum=ps.design.flexspline.addendum + 1e-3))
+    with pytest.raises(AssertionError, match="Not equal to tolerance"):
+        check_chain(_faulty(ps, design=taller))

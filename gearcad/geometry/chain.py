@@ -26,6 +26,7 @@ from gearcad.geometry.curves import (
     Profile,
     Segment,
     corner_between,
+    cross2,
     find_parameter,
     rotate,
     rotated,
@@ -51,7 +52,10 @@ from gearcad.geometry.meshing import (
     min_backlash_estimate,
 )
 
-__all__ = ["ConjugatePair", "FlankAllowance", "ProfileSet", "compute_profiles", "conjugate_pair", "fit_frame_offset"]
+__all__ = [
+    "ConjugatePair", "FlankAllowance", "ProfileSet", "chain_gaps", "compute_profiles", "conjugate_pair",
+    "fit_frame_offset",
+]
 
 _CTC_LABELS = ("tip_arc", "line", "root_arc")
 
@@ -296,6 +300,7 @@ def conjugate_pair(design: DriveDesign) -> ConjugatePair:
                              waves=design.drive.waves)
         kinematic, undercuts["rigid_theoretical"] = kinematic_rigid_profile(flex_gen_half, motion, r_tip_c)
         rigid_half = _exact_lands(kinematic.segments[: len(kinematic.segments) // 2], convex=False)
+        _require_conjugate_joined(rigid_half, flex_gen_half, design)
     else:
         rigid_chain = _exact_lands(generate_chain(flex_gen_half, rmap, corner_label=lambda a, b: "fillet"),
                                    convex=False)
@@ -305,12 +310,64 @@ def conjugate_pair(design: DriveDesign) -> ConjugatePair:
         kept, x = res
         cut = find_undercut(kept)
         kept, undercuts["rigid_theoretical"] = cut.segments, cut.undercuts
+        _require_conjugate_joined(kept, flex_gen_half, design)
         if np.arctan2(x[1], x[0]) >= mid_tooth:
             raise DesignError(("rigid.addendum", "hob.pressure_angle"), "pointed rigid-spline tooth at its tip circle")
         rigid_half = [concentric_land(r_tip_c, start, float(np.arctan2(x[1], x[0])), convex=False)] + kept
     rigid_theoretical = Profile("rigid_theoretical", rigid_half).mirrored_full()
 
     return ConjugatePair(flexspline, flex_gen_half, rigid_half, rigid_theoretical, undercuts)
+
+
+def chain_gaps(chain: list[Segment], tolerance: float) -> list[tuple[int, float]]:
+    """``(index, gap mm)`` of every segment whose end misses the next one's start by more than ``tolerance`` (mm)."""
+    out = []
+    for k, (a, b) in enumerate(zip(chain[:-1], chain[1:], strict=False)):
+        gap = float(np.linalg.norm(a.end - b.start))
+        if gap > tolerance:
+            out.append((k, gap))
+    return out
+
+
+def _require_conjugate_joined(rigid_half: list[Segment], flex_gen_half: list[Segment], design: DriveDesign) -> None:
+    """The theoretical rigid spline must be one joined, finite curve: no flank part may lack contact.
+
+    Internal-gear model: a flexspline point generates a rigid-spline point only where its normal
+    reaches the pitch point, i.e. passes the flexspline centre closer than the rolling radius
+    ``r_f = C z_f / (z_c - z_f)`` (``C = w0`` unless ``rigid.center_distance`` is given, so ``r_f = kappa r``:
+    a deformation coefficient below about cos(pressure angle) leaves the middle of the flank without a
+    conjugate, 0.39 mm of the default design's at kappa 0.9). The kinematic envelope loses contact the
+    same way at other designs. No theoretical profile exists there, so it is an input error, not a hole to
+    bridge.
+
+    Raises:
+        DesignError: (``drive.deformation_coefficient``, ``rigid.center_distance``, ``rigid.conjugate``).
+    """
+    scale = max(1.0, design.rigid_pitch_radius)
+    gaps = chain_gaps(rigid_half, 1e-9 * scale)
+    finite = all(np.isfinite(seg.evaluate(np.linspace(0.0, 1.0, 33))[0]).all() for seg in rigid_half)
+    if not gaps and finite:
+        return
+    keys = ("drive.deformation_coefficient", "rigid.center_distance", "rigid.conjugate")
+    if design.rigid.conjugate == "kinematic" or not gaps:
+        raise DesignError(keys, "the kinematic envelope of the flexspline tooth is not one joined curve: part of the "
+                          "flank touches no rigid-spline point as the wave generator turns; change the deformation "
+                          'coefficient or take rigid.conjugate = "internal_gear"')
+    k, gap = max(gaps, key=lambda g: g[1])
+    r_roll = design.rolling_radii[0]
+    reach = 0.0
+    for seg in flex_gen_half:
+        if seg.label in _CTC_LABELS:
+            p, n = seg.evaluate(np.linspace(0.0, 1.0, 201))
+            reach = max(reach, float(np.abs(cross2(p, n)).max()))
+    a, b = (float(np.hypot(*q)) for q in (rigid_half[k].end, rigid_half[k + 1].start))
+    raise DesignError(
+        keys,
+        f"the internal-gear conjugate has a hole of {gap:.4f} mm between r = {min(a, b):.4f} and {max(a, b):.4f} mm: "
+        f"the flexspline flank's normals pass up to {reach:.4f} mm from its centre, beyond the model's rolling radius "
+        f"r_f = C z_f / (z_c - z_f) = {r_roll:.4f} mm, so part of the flank touches no rigid-spline point; raise the "
+        f"deformation coefficient (or rigid.center_distance) to at least {reach / r_roll:.4f} times its value, or try "
+        f'rigid.conjugate = "kinematic"')
 
 
 def compute_profiles(design: DriveDesign) -> ProfileSet:
@@ -323,6 +380,10 @@ def compute_profiles(design: DriveDesign) -> ProfileSet:
 def _with_allowance(design: DriveDesign, allowance: float) -> DriveDesign:
     return replace(design, rigid=replace(design.rigid, flank_allowance=float(allowance)))
 
+
+# Shortest common tangent (modules) a fitted CTC rigid spline may have: the default tooth's is about 0.5 m;
+# a fit whose tangent shrinks below this has collapsed onto two touching arcs.
+MIN_TANGENT_LENGTH = 1e-3
 
 # Bracket width of the allowance search (modules): 1e-5 m is 5 nm of backlash at m = 0.5.
 ALLOWANCE_TOLERANCE = 1e-5
@@ -490,6 +551,15 @@ def _fit_theoretical(design: DriveDesign, pair: ConjugatePair) -> _TheoreticalFi
     initial = np.array([hob_q["rho_f"], hob_q["l_f"], hob_q["e_f"], hob_q["rho_a"], hob_q["l_a"], hob_q["e_a"]])
     a = rack.pressure_angle
     fit = fit_ctc(pts_fit, m, initial, np.array([np.cos(a), -np.sin(a)]))
+    tangent_length = float(np.linalg.norm(fit.curve.point_c - fit.curve.point_b))
+    if tangent_length < MIN_TANGENT_LENGTH * m:
+        # the least-squares optimum lies on the edge of the CTC family (arcs touching, no common
+        # tangent left): the conjugate is no CTC curve and its tangency is ill-conditioned
+        raise DesignError(("drive.deformation_coefficient", "hob.profile_shift"),
+                          f"the CTC fit of the rigid spline degenerates: its common tangent shrinks to "
+                          f"{tangent_length / m:.2e} m (the two arcs touch) and leaves {fit.rms / m:.4f} m rms; the "
+                          "conjugate of this flexspline is no CTC curve (seen with a deformation coefficient above 1 "
+                          "and a large profile shift together)")
 
     theoretical = {"pressure_angle": _pressure_angle_at(pair.rigid_half, design.rigid_pitch_radius)}
     for lab, key in (("tip_arc", "tip_radius"), ("root_arc", "root_radius")):
