@@ -34,6 +34,7 @@ TARGETS = {
     ("profile chain", 200): 0.3,
     ("kinematic conjugate", 100): 0.05,
     ("meshing sweep (180 angles)", 200): 1.0,
+    ("meshing sweep, rollers (180 angles)", 200): 1.0,
     ("sweep point (chain + meshing, 3 sections)", 200): 0.5,
     ("rating (3 sections, sharing, contact)", 200): 0.5,
     ("parts + assembly + STEP + STL", 200): 10.0,
@@ -85,6 +86,23 @@ def task_meshing(z_f: int) -> dict:
     from gearcad.geometry.meshing import MeshingModel, analyse_meshing
 
     d = _design(z_f)
+    ps = compute_profiles(d)
+    model = MeshingModel(ps.flexspline, ps.rigid_fitted, deformation_for_design(d), d.z_f, d.z_c, d.rigid_pitch_radius)
+    omegas = np.arange(180) * (2 * np.pi / d.z_c) / 180
+    return {"seconds": _median_seconds(lambda: analyse_meshing(model, omegas, 0.002 * d.module, 1e-4 * d.module))}
+
+
+def task_meshing_rollers(z_f: int) -> dict:
+    """The meshing sweep on the roller deformation (issue 14: four 608 bearings, the ring-on-rollers model)."""
+    import numpy as np
+
+    from gearcad.design import DriveDesign, DriveInputs, WaveGeneratorInputs
+    from gearcad.geometry.chain import compute_profiles
+    from gearcad.geometry.kinematics import deformation_for_design
+    from gearcad.geometry.meshing import MeshingModel, analyse_meshing
+
+    d = DriveDesign(drive=DriveInputs(module=MODULE, flexspline_teeth=z_f, rigid_teeth=z_f + 2),
+                    wave_generator=WaveGeneratorInputs(type="rollers"))
     ps = compute_profiles(d)
     model = MeshingModel(ps.flexspline, ps.rigid_fitted, deformation_for_design(d), d.z_f, d.z_c, d.rigid_pitch_radius)
     omegas = np.arange(180) * (2 * np.pi / d.z_c) / 180
@@ -194,6 +212,7 @@ TASKS = {
     "profile chain": task_chain,
     "kinematic conjugate": task_conjugate,
     "meshing sweep (180 angles)": task_meshing,
+    "meshing sweep, rollers (180 angles)": task_meshing_rollers,
     "sweep point (chain + meshing, 3 sections)": task_sweep_point,
     "rating (3 sections, sharing, contact)": task_rating,
     "sweep point, flank allowance auto": task_sweep_point_auto,

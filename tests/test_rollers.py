@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from gearcad.design import DriveDesign, RigidInputs, WaveGeneratorInputs
+from gearcad.design import DriveDesign, WaveGeneratorInputs
 from gearcad.errors import DesignError
 from gearcad.geometry.chain import compute_profiles
 from gearcad.geometry.kinematics import (
@@ -189,15 +189,16 @@ def test_the_design_paths_use_the_roller_model(default_rollers):
     assert deformation_for_design(DriveDesign()).name == "cosine"
 
 
-def test_meshing_analysis_on_rollers():
-    """The default drive on four 608 rollers: in contact in every section, no interference (fixed allowance)."""
-    d = DriveDesign(wave_generator=WaveGeneratorInputs(type="rollers"), rigid=RigidInputs(flank_allowance=0.01))
+def test_meshing_analysis_on_rollers(default_rollers):
+    """The default drive on four 608 rollers (automatic allowance): teeth in contact at every angle, no interference."""
+    d = default_rollers
     ps = compute_profiles(d)
     model = drive_meshing_model(d, ps.flexspline, ps.rigid_fitted)
     assert isinstance(model.deformation, RollerDeformation)
     an = analyse_drive(d, ps.flexspline, ps.rigid_fitted, model)
     assert an.teeth_in_contact >= 1
     assert an.max_interference == 0.0
+    assert ps.flank_allowance.min_backlash > 0
     # control: the same profiles on the cosine shape mesh differently (the roller shape is really used)
     cos = analyse_drive(d, ps.flexspline, ps.rigid_fitted,
                         drive_meshing_model(d, ps.flexspline, ps.rigid_fitted, deformation_for_design(d, "cosine")))

@@ -120,3 +120,21 @@ def test_3d_check_controls(small_rollers):
             assert res["wave_generator_contact"] == [False] and res["wave_generator_coverage"] == [0.75]
         assert found
 
+
+
+def test_printed_ring_between_rollers_and_bore(small_rollers):
+    """ring_thickness > 0: a ruled printed ring whose outside is the coned bore; it covers the bore, no overlap."""
+    _, ps, parts = small_rollers
+    d = small(ring_thickness=0.8)
+    wg = build_roller_wave_generator(d)
+    ring = next(c for c in wg.shape.children if c.label == "printed_ring")
+    assert is_valid(wg.shape) and count_solids(wg.shape) == 1 + 2 * 4 + 1
+    lay = roller_layout(d)
+    assert lay.contact_offset == pytest.approx(d.dimensions.flexspline.rim_thickness / 2 + 0.8)
+    # its volume: the ruled band of thickness 0.8 on the deformed bore's perimeter (2 pi r_bore, inextensible)
+    r_b = d.dimensions.flexspline.rim_bore_radius
+    band = 2 * math.pi * (r_b - 0.4) * 0.8 * (lay.z_range[1] - lay.z_range[0])
+    assert volume(ring) == pytest.approx(band, rel=2e-3)
+    res = interference_3d(d, dataclasses.replace(parts, wave_generator=wg), angles_deg=[0.0], ps=ps)
+    assert res["wave_generator_contact_rule"].startswith("bore coverage")
+    assert res["wave_generator_interference"] == [False] and res["wave_generator_contact"] == [True]

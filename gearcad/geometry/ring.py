@@ -137,16 +137,15 @@ def _ldp(E: np.ndarray, f: np.ndarray) -> np.ndarray:
     return -r[:n] / r[-1]
 
 
-def _solve(radius: float, centers: np.ndarray, reach: float, orders: np.ndarray, window: float):
+def _solve(radius: float, centers: np.ndarray, reach: float, orders: np.ndarray, window: float) -> np.ndarray:
     """Minimum-energy amplitudes with every neutral point at least ``reach`` from every centre."""
     angles = np.arctan2(-centers[:, 0], centers[:, 1])
-    offsets = np.union1d(np.linspace(-window, window, SAMPLES_PER_ROLLER),
-                         np.linspace(-FINE_WINDOW, FINE_WINDOW, 2 * SAMPLES_PER_ROLLER))
+    offsets = _offsets(window)
     scale = orders.astype(float) ** 2 - 1.0  # x = scale * a: |x|^2 is the bending energy (to a constant)
     a = np.zeros(len(orders))
     for _ in range(STEPS):
-        rows, rhs, owner = [], [], []
-        for j, (centre, ang) in enumerate(zip(centers, angles, strict=True)):
+        rows, rhs = [], []
+        for centre, ang in zip(centers, angles, strict=True):
             # material angles whose deformed points lie near this roller's axis line
             phi = ang + offsets
             v = -(np.sin(np.multiply.outer(phi, orders)) / orders) @ a
@@ -154,18 +153,20 @@ def _solve(radius: float, centers: np.ndarray, reach: float, orders: np.ndarray,
             pts, jac = _geometry(orders, a, phi, radius)
             rel = pts - centre
             dist = np.linalg.norm(rel, axis=1)
-            unit = rel / dist[:, None]
-            grad = np.einsum("mk,mnk->mn", unit, jac)
+            grad = np.einsum("mk,mnk->mn", rel / dist[:, None], jac)
             rows.append(grad)
             rhs.append(reach - dist + grad @ a)
-            owner.append(np.full(len(phi), j))
-        G, g = np.vstack(rows), np.concatenate(rhs)
-        new = _ldp(G / scale, g) / scale
+        new = _ldp(np.vstack(rows) / scale, np.concatenate(rhs)) / scale
         step = float(np.max(np.abs(new - a)))
         a = new
-        if step < 1e-10:
-            break
-    return a, np.concatenate(owner), angles, offsets
+        if step < 1e-10 * radius:
+            return a
+    raise GeometryError(f"roller ring model: the contact iteration did not converge ({step:.2e} mm last step)")
+
+
+def _offsets(window: float) -> np.ndarray:
+    return np.union1d(np.linspace(-window, window, SAMPLES_PER_ROLLER),
+                      np.linspace(-FINE_WINDOW, FINE_WINDOW, 2 * SAMPLES_PER_ROLLER))
 
 
 @lru_cache(maxsize=64)
@@ -177,8 +178,8 @@ def _ring_on_rollers(radius: float, angles: tuple[float, ...], center_radius: fl
     # the amplitudes keep the layout's symmetry: one half lobe's rollers carry every distinct constraint
     lobe = 2 * np.pi / waves
     half = np.unique(np.round(np.abs(np.mod(ang + lobe / 2, lobe) - lobe / 2), 12))
-    a, _, _, offsets = _solve(radius, center_radius * np.stack([-np.sin(half), np.cos(half)], axis=-1), reach,
-                              orders, window)
+    a = _solve(radius, center_radius * np.stack([-np.sin(half), np.cos(half)], axis=-1), reach, orders, window)
+    offsets = _offsets(window)
     gaps, arcs, where = [], [], []
     for centre, psi in zip(centers, ang, strict=True):
         phi = psi + np.union1d(np.linspace(-window, window, 8 * SAMPLES_PER_ROLLER), offsets / 4)
