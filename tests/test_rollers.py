@@ -20,6 +20,7 @@ from gearcad.geometry.kinematics import (
 from gearcad.geometry.meshing import analyse_drive, drive_meshing_model
 from gearcad.geometry.ring import ring_on_rollers, two_force_ring
 from gearcad.geometry.rollers import bearing_size, bearing_table, roller_layout
+from gearcad.report.meshing_section import meshing_analysis
 
 
 def rollers(**kw) -> DriveDesign:
@@ -199,6 +200,9 @@ def test_meshing_analysis_on_rollers(default_rollers):
     assert an.teeth_in_contact >= 1
     assert an.max_interference == 0.0
     assert ps.flank_allowance.min_backlash > 0
+    rep = meshing_analysis(ps)  # report.json's meshing section names the type and the model
+    assert (rep["wave_generator_type"], rep["model"]) == ("rollers", "rollers")
+    assert rep["deformation"]["rollers"]["count"] == 4
     # control: the same profiles on the cosine shape mesh differently (the roller shape is really used)
     cos = analyse_drive(d, ps.flexspline, ps.rigid_fitted,
                         drive_meshing_model(d, ps.flexspline, ps.rigid_fitted, deformation_for_design(d, "cosine")))

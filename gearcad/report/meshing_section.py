@@ -158,7 +158,8 @@ def allowance_report(ps: ProfileSet, an: MeshingAnalysis) -> dict[str, Any]:
 def meshing_analysis(ps: ProfileSet, plots: Path | None = None) -> dict[str, Any]:
     """Sweep the wave generator over one meshing cycle in the rear, middle and front sections of the cup.
 
-    The deformation model is the wave generator's (``wave_generator.deformation``); the cup's
+    The deformation model is the wave generator's (``wave_generator.deformation``, or the roller model
+    for ``wave_generator.type = "rollers"``; ``wave_generator_type`` names the type); the cup's
     length, face width and rim come from the flexspline as built. Besides the per-section
     figures, a tooth counts as in contact when it touches in *any* section, since a coned
     flexspline meets the rigid spline where along the face width it fits tightest.
@@ -167,6 +168,7 @@ def meshing_analysis(ps: ProfileSet, plots: Path | None = None) -> dict[str, Any
     m = d.module
     an = ps.meshing
     rep = meshing_report(an)
+    rep["wave_generator_type"] = d.wave_generator.type
     rep["flank_allowance_mm"] = float(d.rigid.flank_allowance) * m
     rep["flank_allowance"] = allowance_report(ps, an)
     # how far the source's internal-gear conjugate is from the true (kinematic) envelope
