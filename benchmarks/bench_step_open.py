@@ -1,18 +1,22 @@
-"""FreeCAD open time of every STEP file of a build: size, Part.read wall and CPU time, per tooth count.
+"""FreeCAD open time of every STEP file of a build, before and after: size, Part.read CPU and wall time.
 
-Builds the parts (module 0.5 mm, z_f/z_f+2 teeth; 160 is the default drive),
-writes the seven STEP files as ``gearcad build`` does (parts, assembly, the
-deformed rim and its assembly), then opens each one in ``freecadcmd`` (one
-process, files in turn) with ``Part.read`` and reports the wall and the CPU
-seconds of each read, with validity, solid count and volume. ``--unsplit``
-builds the toothed faces as one face each and lists the faces as the kernel
-made them (what gearcad wrote before the faces were split into sectors), for
-the before/after table. On a shared machine quote the CPU time.
+For each tooth count (module 0.5 mm, z_f/z_f+2 teeth; 160 is the default drive)
+the seven STEP files are written as ``gearcad build`` writes them (parts,
+assembly, the deformed rim and its assembly) by two source trees: this one
+("after") and ``--before REV`` (default: the commit before the toothed faces
+were split into sectors, exported with ``git archive``). One ``freecadcmd``
+process then opens every file of both with ``Part.read``, before and after in
+turn, ``--repeat`` times, and keeps each file's fastest read: the two columns
+share the machine's load, which on a shared machine changes the figures by a
+factor of two (quote the CPU time and the load printed with the table).
+Every read is also checked: valid, the same solid count before and after,
+and the volume gearcad made within 1e-6.
 
-Targets (issue 17, default drive): each part <= 2 s, the assembly <= 6 s,
-no worse than linear in the tooth count.
+The last columns are the after CPU time per tooth (ms): flat across the tooth
+counts means linear scaling. Targets (issue 17, default drive): each part
+<= 2 s, the assembly <= 6 s.
 
-    python benchmarks/bench_step_open.py [--teeth 100 160 200 320] [--unsplit]
+    python benchmarks/bench_step_open.py [--teeth 100 160 320] [--before REV] [--repeat 2] [--markdown]
 """
 
 from __future__ import annotations
@@ -26,47 +30,65 @@ import sys
 import tempfile
 from pathlib import Path
 
+REPO = Path(__file__).resolve().parent.parent
+BEFORE = "ddddc7e^"  # "STEP files that open fast: toothed planar faces split into sectors ..." is ddddc7e
 FREECAD_SCRIPT = """
 import json, os, time
 import Part
+paths = os.environ["BENCH_STEP_FILES"].split(os.pathsep)
 out = {}
-for path in os.environ["BENCH_STEP_FILES"].split(os.pathsep):
-    t, c = time.perf_counter(), time.process_time()
-    shape = Part.read(path)
-    out[os.path.basename(path)] = {"wall": time.perf_counter() - t, "cpu": time.process_time() - c,
-                                   "valid": shape.isValid(), "solids": len(shape.Solids), "volume": shape.Volume}
+for _ in range(int(os.environ["BENCH_REPEAT"])):
+    for path in paths:
+        t, c = time.perf_counter(), time.process_time()
+        shape = Part.read(path)
+        wall, cpu = time.perf_counter() - t, time.process_time() - c
+        best = out.get(path)
+        if best is None or cpu < best["cpu"]:
+            out[path] = {"wall": wall, "cpu": cpu, "valid": shape.isValid(), "solids": len(shape.Solids),
+                         "volume": shape.Volume}
 print("BENCH-FREECAD " + json.dumps(out))
 """
 FILES = ("flexspline", "rigid_spline", "pinion_cutter", "wave_generator", "assembly", "flexspline_deformed",
          "assembly_deformed")
+WRITE = """
+import json, math, sys
+from pathlib import Path
+from gearcad.cad import build_drive
+from gearcad.cad.deformed import write_deformed
+from gearcad.cad.export import export_drive
+from gearcad.design import DriveDesign, DriveInputs
+from gearcad.geometry.chain import compute_profiles
+z, folder = int(sys.argv[1]), Path(sys.argv[2])
+ps = compute_profiles(DriveDesign(drive=DriveInputs(module=0.5, flexspline_teeth=z, rigid_teeth=z + 2)))
+parts = build_drive(ps)
+export_drive(list(parts), folder, 0.01, math.radians(11.5))
+rim = write_deformed(ps, parts, folder)["volume_mm3"]
+vol = {p.name: p.shape.volume for p in parts}
+vol |= {"assembly": sum(vol.values()), "flexspline_deformed": rim,
+        "assembly_deformed": rim + vol["rigid_spline"] + vol["wave_generator"]}
+print("BENCH-VOLUMES " + json.dumps(vol))
+"""
 
 
-def write_files(z_f: int, folder: Path, unsplit: bool) -> None:
-    """The build's STEP files of a z_f/z_f+2 drive under ``folder/step``."""
-    import math
-
-    from gearcad.cad import build_drive, cutter, deformed, flexspline, rigid_spline
-    from gearcad.cad.deformed import write_deformed
-    from gearcad.cad.export import export_drive
-    from gearcad.design import DriveDesign, DriveInputs
-    from gearcad.geometry.chain import compute_profiles
-
-    if unsplit:  # the solids as the kernel made them: no sectors, faces in the kernel's order
-        for module in (cutter, deformed, flexspline, rigid_spline):
-            module.split_toothed_faces = lambda solid, what: solid
-    d = DriveDesign(drive=DriveInputs(module=0.5, flexspline_teeth=z_f, rigid_teeth=z_f + 2))
-    ps = compute_profiles(d)
-    parts = build_drive(ps)
-    export_drive(list(parts), folder, 0.01, math.radians(11.5))
-    write_deformed(ps, parts, folder)
+def write_files(tree: Path, z_f: int, folder: Path) -> tuple[list[Path], dict[str, float]]:
+    """The STEP files of a z_f/z_f+2 drive written by the gearcad in ``tree`` (a fresh process), and the volume
+    of each file's solids as that gearcad made them (mm^3)."""
+    r = subprocess.run([sys.executable, "-c", WRITE, str(z_f), str(folder)], capture_output=True, text=True,
+                       env={**os.environ, "PYTHONPATH": str(tree)}, cwd=tree)
+    if r.returncode:
+        sys.exit(f"{tree}: the {z_f}-tooth build failed:\n{r.stderr[-3000:]}")
+    line = next(x for x in r.stdout.splitlines() if x.startswith("BENCH-VOLUMES "))
+    return [folder / "step" / f"{n}.step" for n in FILES], json.loads(line.split(" ", 1)[1])
 
 
-def open_in_freecad(paths: list[Path]) -> dict:
+def open_in_freecad(paths: list[Path], repeat: int) -> dict[str, dict]:
+    """Path -> the fastest of ``repeat`` Part.read calls: wall and CPU seconds, validity, solids, volume."""
     with tempfile.NamedTemporaryFile("w", suffix=".py", delete=False) as f:
         f.write(FREECAD_SCRIPT)
     try:
-        r = subprocess.run(["freecadcmd", f.name], capture_output=True, text=True, timeout=3600,
-                           env={**os.environ, "BENCH_STEP_FILES": os.pathsep.join(map(str, paths))})
+        r = subprocess.run(["freecadcmd", f.name], capture_output=True, text=True, timeout=7200,
+                           env={**os.environ, "BENCH_STEP_FILES": os.pathsep.join(map(str, paths)),
+                                "BENCH_REPEAT": str(repeat)})
     finally:
         os.unlink(f.name)
     line = next((x for x in r.stdout.splitlines() if x.startswith("BENCH-FREECAD ")), None)
@@ -75,37 +97,68 @@ def open_in_freecad(paths: list[Path]) -> dict:
     return json.loads(line.split(" ", 1)[1])
 
 
+def export_tree(rev: str, folder: Path) -> Path:
+    """The source tree of ``rev`` of this repository, unpacked under ``folder``."""
+    folder.mkdir(parents=True)
+    archive = subprocess.run(["git", "-C", str(REPO), "archive", rev], capture_output=True, check=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(folder)], input=archive, check=True)
+    return folder
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--teeth", type=int, nargs="+", default=[160, 320])
-    ap.add_argument("--unsplit", action="store_true", help="toothed faces unsplit, kernel face order (before)")
-    ap.add_argument("--keep", action="store_true", help="keep the output folders")
+    ap.add_argument("--teeth", type=int, nargs="+", default=[100, 160, 320])
+    ap.add_argument("--before", default=BEFORE, help=f"git revision of the before column (default {BEFORE})")
+    ap.add_argument("--repeat", type=int, default=2, help="reads per file; the fastest counts")
+    ap.add_argument("--markdown", action="store_true", help="the table as Markdown (README)")
+    ap.add_argument("--keep", action="store_true", help="keep the STEP files")
     args = ap.parse_args()
     if shutil.which("freecadcmd") is None:
         sys.exit("freecadcmd (FreeCAD) is not installed")
-    kind = "unsplit (before)" if args.unsplit else "sectors + connected face order (after)"
-    print(f"FreeCAD Part.read of every STEP file, m = 0.5 mm, {kind}")
-    print(f"{'teeth':>6}  {'file':<24}{'MB':>8}{'wall s':>9}{'CPU s':>8}  valid solids")
+    work = Path(tempfile.mkdtemp(prefix="bench_step_open_"))
+    before_tree = export_tree(args.before, work / "before-tree")
+    rev = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", args.before], capture_output=True,
+                         text=True, check=True).stdout.strip()
+    load0 = os.getloadavg()[0]
+    files: dict[tuple[int, str], list[Path]] = {}
+    volumes: dict[tuple[int, str], dict[str, float]] = {}
     for z in args.teeth:
-        folder = Path(tempfile.mkdtemp(prefix=f"bench_step_{z}_"))
-        # a fresh process per build: the unsplit patch and OCC's state stay out of the next one
-        r = subprocess.run([sys.executable, "-c", "import sys; from pathlib import Path; "
-                            "sys.path.insert(0, sys.argv[4]); import bench_step_open as b; "
-                            "b.write_files(int(sys.argv[1]), Path(sys.argv[2]), sys.argv[3] == '1')",
-                            str(z), str(folder), "1" if args.unsplit else "0", str(Path(__file__).parent)],
-                           capture_output=True, text=True)
-        if r.returncode:
-            sys.exit(r.stderr[-3000:])
-        paths = [folder / "step" / f"{n}.step" for n in FILES]
-        got = open_in_freecad(paths)
-        for p in paths:
-            g = got[p.name]
-            print(f"{z:>6}  {p.stem:<24}{p.stat().st_size / 1e6:>8.2f}{g['wall']:>9.2f}{g['cpu']:>8.2f}  "
-                  f"{str(g['valid']):<6}{g['solids']:>6}")
-        if not args.keep:
-            shutil.rmtree(folder)
-        else:
-            print(f"        (files in {folder})")
+        for side, tree in (("before", before_tree), ("after", REPO)):
+            files[z, side], volumes[z, side] = write_files(tree, z, work / f"{side}-{z}")
+    load1 = os.getloadavg()[0]
+    got = open_in_freecad([p for z in args.teeth for side in ("before", "after") for p in files[z, side]],
+                          args.repeat)
+    load2 = os.getloadavg()[0]
+    print(f"FreeCAD Part.read of every STEP file, m = 0.5 mm; before = {rev}, after = this tree; fastest of "
+          f"{args.repeat}; load average {load0:.1f} / {load1:.1f} / {load2:.1f} (start / reads / end)")
+    head = ["teeth", "file", "before MB", "after MB", "before CPU s", "after CPU s", "before wall s", "after wall s",
+            "after CPU ms/tooth"]
+    rows = []
+    for z in args.teeth:
+        for k, name in enumerate(FILES):
+            b, a = (got[str(files[z, side][k])] for side in ("before", "after"))
+            for side, g in (("before", b), ("after", a)):
+                made = volumes[z, side][name]
+                if not g["valid"] or abs(g["volume"] - made) > 1e-6 * made:
+                    sys.exit(f"{files[z, side][k]}: FreeCAD reads it valid {g['valid']}, {g['volume']} mm^3; "
+                             f"gearcad made {made} mm^3")
+            if b["solids"] != a["solids"]:
+                sys.exit(f"{z} teeth, {name}: {b['solids']} solids before, {a['solids']} after")
+            size = [files[z, side][k].stat().st_size / 1e6 for side in ("before", "after")]
+            rows.append([str(z), name, f"{size[0]:.2f}", f"{size[1]:.2f}", f"{b['cpu']:.2f}", f"{a['cpu']:.2f}",
+                         f"{b['wall']:.2f}", f"{a['wall']:.2f}", f"{1000 * a['cpu'] / z:.1f}"])
+    if args.markdown:
+        print("| " + " | ".join(head) + " |\n|" + "---|" * len(head))
+        for r in rows:
+            print("| " + " | ".join(r) + " |")
+    else:
+        width = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(head)]
+        for r in [head, *rows]:
+            print("  ".join(c.rjust(w) if i != 1 else c.ljust(w) for i, (c, w) in enumerate(zip(r, width))))
+    if args.keep:
+        print(f"(files in {work})")
+    else:
+        shutil.rmtree(work)
 
 
 if __name__ == "__main__":
