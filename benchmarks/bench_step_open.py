@@ -16,7 +16,7 @@ The last columns are the after CPU time per tooth (ms): flat across the tooth
 counts means linear scaling. Targets (issue 17, default drive): each part
 <= 2 s, the assembly <= 6 s.
 
-    python benchmarks/bench_step_open.py [--teeth 100 160 320] [--before REV] [--repeat 2] [--markdown]
+    python benchmarks/bench_step_open.py [--teeth 100 160 320] [--before REV] [--after REV] [--repeat 2] [--markdown]
 """
 
 from __future__ import annotations
@@ -109,6 +109,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--teeth", type=int, nargs="+", default=[100, 160, 320])
     ap.add_argument("--before", default=BEFORE, help=f"git revision of the before column (default {BEFORE})")
+    ap.add_argument("--after", help="git revision of the after column (default: this working tree as it is)")
     ap.add_argument("--repeat", type=int, default=2, help="reads per file; the fastest counts")
     ap.add_argument("--markdown", action="store_true", help="the table as Markdown (README)")
     ap.add_argument("--keep", action="store_true", help="keep the STEP files")
@@ -117,20 +118,25 @@ def main() -> None:
         sys.exit("freecadcmd (FreeCAD) is not installed")
     work = Path(tempfile.mkdtemp(prefix="bench_step_open_"))
     before_tree = export_tree(args.before, work / "before-tree")
-    rev = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", args.before], capture_output=True,
-                         text=True, check=True).stdout.strip()
+    after_tree = export_tree(args.after, work / "after-tree") if args.after else REPO
+
+    def short(rev: str) -> str:
+        return subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", rev], capture_output=True, text=True,
+                              check=True).stdout.strip()
+
     load0 = os.getloadavg()[0]
     files: dict[tuple[int, str], list[Path]] = {}
     volumes: dict[tuple[int, str], dict[str, float]] = {}
     for z in args.teeth:
-        for side, tree in (("before", before_tree), ("after", REPO)):
+        for side, tree in (("before", before_tree), ("after", after_tree)):
             files[z, side], volumes[z, side] = write_files(tree, z, work / f"{side}-{z}")
     load1 = os.getloadavg()[0]
     got = open_in_freecad([p for z in args.teeth for side in ("before", "after") for p in files[z, side]],
                           args.repeat)
     load2 = os.getloadavg()[0]
-    print(f"FreeCAD Part.read of every STEP file, m = 0.5 mm; before = {rev}, after = this tree; fastest of "
-          f"{args.repeat}; load average {load0:.1f} / {load1:.1f} / {load2:.1f} (start / reads / end)")
+    after = short(args.after) if args.after else "this tree"
+    print(f"FreeCAD Part.read of every STEP file, m = 0.5 mm; before = {short(args.before)}, after = {after}; "
+          f"fastest of {args.repeat}; load average {load0:.1f} / {load1:.1f} / {load2:.1f} (start / reads / end)")
     head = ["teeth", "file", "before MB", "after MB", "before CPU s", "after CPU s", "before wall s", "after wall s",
             "after CPU ms/tooth"]
     rows = []
