@@ -23,11 +23,11 @@ from gearcad.geometry.kinematics import CosineDeformation, EllipticalDeformation
 from gearcad.rating.contact import flank_table, hertz_line_contact
 from gearcad.rating.deformation import rim_stress
 from gearcad.rating.drive import rating_setup
-from gearcad.rating.load_sharing import share_load
+from gearcad.rating.load_sharing import pair_stiffness, share_load, supported_by_wave_generator
 from gearcad.rating.materials import builtin_materials, equivalent_modulus
 from gearcad.rating.rate import DriveRating
 from gearcad.rating.root import notch_sensitivity, rim_root_factor, root_geometry
-from gearcad.report.rating_section import rate
+from gearcad.report.rating_section import governing_contact, rate
 
 ANGLES = 24  # wave-generator angles of the test sweeps (the build uses the design's 180)
 
@@ -203,6 +203,73 @@ def test_two_pair_split_closed_form():
     assert delta[0] == pytest.approx(0.0035) and f[0, 0] == pytest.approx(3.5) and f[0, 1] == pytest.approx(1.5)
 
 
+def test_per_pair_stiffness_split_closed_form():
+    """Two pairs of different stiffness: delta = (T/r + sum k b) / sum k once both engage."""
+    k, r = np.array([[1000.0, 3000.0, 5000.0]]), 40.0
+    backlash = np.array([[0.0, 0.002, np.nan]])
+    f, delta = share_load(backlash, 40.0 * 1000 * 0.001, k, r)  # the first pair alone: k1 * 0.001 * r = 40
+    assert f[0, 0] == pytest.approx(1.0) and f[0, 1] == 0 and f[0, 2] == 0
+    f, delta = share_load(backlash, 400.0, k, r)  # (400/40 + 3000 * 0.002) / 4000 = 0.004
+    assert delta[0] == pytest.approx(0.004) and f[0, 0] == pytest.approx(4.0) and f[0, 1] == pytest.approx(6.0)
+
+
+def test_pair_stiffness_flank_and_tip():
+    """A flank contact on a supported rim is the old k_n cos^2(alpha); a steep tip contact on a free rim yields."""
+    kn, rc, alpha = 5e4, 40.0, math.radians(20.0)
+    flank = pair_stiffness(kn, np.array([rc * math.cos(alpha)]), np.array([rc]), rc, np.inf)
+    assert flank[0] == pytest.approx(kn * math.cos(alpha) ** 2, rel=1e-12)
+    ring = 4.0
+    tip = pair_stiffness(kn, np.array([0.7 * rc]), np.array([rc]), rc, ring)
+    assert tip[0] == pytest.approx(0.49 / (1 / kn + 0.51 / ring), rel=1e-12) and tip[0] < 10.0
+
+
+def test_wave_generator_supports_the_rim_where_the_cam_pushes():
+    """Cosine cam: the ring needs an outward push, 9 E I w0 cos(2 phi) / r^4, only within 45 deg of the major axis."""
+    phi = np.linspace(-np.pi, np.pi, 720, endpoint=False)
+    held = supported_by_wave_generator(phi, 0.5 * np.cos(2 * phi))
+    clear = np.abs(np.cos(2 * phi)) > 1e-6  # the grid has points on the 45-degree boundary itself
+    assert np.array_equal(held[clear], np.cos(2 * phi[clear]) > 0)
+    ell = EllipticalDeformation(40.0, 0.5).state(phi).w
+    assert 0.45 < supported_by_wave_generator(phi, ell).mean() < 0.5  # its higher harmonics narrow the zone
+
+
+def test_tip_contacts_on_a_free_rim_do_not_rate_the_drive(default_design, default_profiles):
+    """Control: with the rim held by the wave generator all round, the rear section's tip-on-tip contacts near the
+    minor axis (0.5 um backlash) carry the first load at a 0.33 mm relative radius and rate the contact below
+    1 N·m; with the rim free where the cam does not push, the contact rates the drive above 100 N·m."""
+    setup = rating_setup(default_design, default_profiles.flexspline, default_profiles.meshing)
+    zone = DriveRating(setup)
+    everywhere = DriveRating(setup)
+    everywhere.supported = {n: np.ones_like(v) for n, v in everywhere.supported.items()}
+    assert everywhere.rated_torque("contact") < 1.0
+    rated = zone.rated_torque("contact")
+    assert rated > 100.0
+    # independent Hertz check at the rated torque: the most stressed flank pair by the two-cylinder closed form
+    case = zone.at(rated)
+    worst = 0.0
+    for name, _, _ in zone.sections:
+        idx, cp = zone.contacts(name)
+        ft = case.forces[name][idx[:, 0], idx[:, 1]]
+        fn = ft * setup.rigid_pitch_radius / cp.arm
+        flank = ~(cp.edge | case.edge[name][idx[:, 0], idx[:, 1]]) & (ft > 0)
+        inv_d = (cp.flex_curvature[flank] + cp.rigid_curvature[flank]) / 2.0  # 1/d1 + 1/d2
+        soft = 1.0 / zone.e_star  # (1 - nu1^2)/E1 + (1 - nu2^2)/E2
+        b = np.sqrt(2.0 * fn[flank] / (math.pi * zone.slice_width) * soft / inv_d)  # Shigley eq. 3-73
+        worst = max(worst, float(np.max(2.0 * fn[flank] / (math.pi * b * zone.slice_width), initial=0.0)))
+    assert worst == pytest.approx(zone.contact_allowable * setup.contact_target, rel=0.01)
+
+
+def test_governing_contact_is_the_hertz_of_its_own_load(default_design, default_profiles):
+    """The involute comparison's per-drive governing contact: its stress is Hertz of its load and relative radius."""
+    r = DriveRating(rating_setup(default_design, default_profiles.flexspline, default_profiles.meshing))
+    case = r.at(20.0)
+    g = governing_contact(r, case)
+    assert g["contact_stress_mpa"] == pytest.approx(case.max_contact_stress, rel=1e-12)
+    p = math.sqrt(g["normal_load_n_per_mm"] * r.e_star / (math.pi * g["relative_radius_mm"]))
+    assert g["contact_stress_mpa"] == pytest.approx(p, rel=1e-9)
+    assert governing_contact(r, r.at(0.0)) == {}
+
+
 def test_load_sharing_sums_to_torque_and_grows(thin_rim_rated):
     rating = thin_rim_rated.rating
     r_c = rating.setup.rigid_pitch_radius
@@ -292,7 +359,7 @@ def test_report_keys_carry_units(thin_rim, thin_rim_rated):
                 walk(v, key)
         elif isinstance(node, float) and not isinstance(node, bool):
             assert key in unitless or any(key.endswith(u) for u in ("_mm", "_mpa", "_nm", "_n", "_rad", "_kg_m3",
-                                                                    "_n_per_mm", "_n_per_mm_um")), key
+                                                                    "_n_per_mm", "_n_per_mm_um", "_deg")), key
 
     walk(rep)
     assert {"materials", "deformation_stress", "load_sharing", "contact", "fatigue", "rated_torque_nm"} <= set(rep)

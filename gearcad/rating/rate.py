@@ -36,7 +36,13 @@ from gearcad.geometry.kinematics import Deformation
 from gearcad.geometry.meshing import CupSections, SweepResult
 from gearcad.rating.contact import ContactPoints, FlankTable, flank_table, hertz_line_contact, locate_contacts
 from gearcad.rating.deformation import CupGeometry, RimStress, cup_stresses, rim_stress
-from gearcad.rating.load_sharing import LoadSharing, pair_stiffness
+from gearcad.rating.load_sharing import (
+    LoadSharing,
+    normal_stiffness,
+    pair_stiffness,
+    ring_radial_stiffness,
+    supported_by_wave_generator,
+)
 from gearcad.rating.materials import Material, equivalent_modulus
 from gearcad.rating.root import (
     RootFactor,
@@ -114,8 +120,12 @@ class DriveRating:
         self.contact_allowable = min(s.flex_material.contact_allowable, s.rigid_material.contact_allowable)
         self.sections = [(c.name, c.z, c.scale) for c in s.cup.sections()]  # (name, z mm, deformation scale)
         self.slice_width = s.cup.face_width / len(self.sections)
-        self.stiffness = pair_stiffness(s.mesh_stiffness, s.flex_material.youngs_modulus,
-                                        s.rigid_material.youngs_modulus, self.slice_width, s.pressure_angle)
+        self.normal_stiffness = normal_stiffness(s.mesh_stiffness, s.flex_material.youngs_modulus,
+                                                 s.rigid_material.youngs_modulus, self.slice_width)
+        # a flank pair at the pressure angle on a supported rim: the pairs not located yet (none engaged) take it
+        self.stiffness = self.normal_stiffness * float(np.cos(s.pressure_angle)) ** 2
+        self.ring_stiffness = ring_radial_stiffness(s.flex_material.plate_modulus, self.slice_width,
+                                                    s.rim_thickness, s.deformation.r_m)
         self.root: RootGeometry = root_geometry(s.flexspline, s.flexspline_pitch_radius)
         self.root_factor: RootFactor = rim_root_factor(s.flexspline, self.root, s.rim_thickness,
                                                        s.flexspline_pitch_radius, s.pressure_angle)
@@ -134,8 +144,13 @@ class DriveRating:
         self.flex_table: FlankTable = flank_table(s.flexspline)
         self.rigid_table: FlankTable = flank_table(s.rigid)
         self.backlash = {name: s.sweeps[name].backlash_left for name, _, _ in self.sections}
+        self.support_phi = phi
+        self.supported = {name: supported_by_wave_generator(phi, s.deformation.scaled(scale).state(phi).w)
+                          for name, _, scale in self.sections}
+        self.pair_k = np.full((len(s.sweeps[self.sections[0][0]].omega), len(self.sections) * s.z_f),
+                              self.stiffness)
         self.sharing = LoadSharing(np.concatenate([self.backlash[n] for n, _, _ in self.sections], axis=1),
-                                   self.stiffness, s.rigid_pitch_radius)
+                                   self.pair_k, s.rigid_pitch_radius)
         self._contacts: dict[str, tuple[np.ndarray, ContactPoints]] = {}
         self._cap = 0.0
         self.contact_cap_radius = 100.0 * s.module
@@ -147,15 +162,27 @@ class DriveRating:
             return
         s = self.setup
         cap = max(cap, 2.0 * self._cap, 0.002 * s.module)
-        for name, _, scale in self.sections:
+        for k, (name, _, scale) in enumerate(self.sections):
             sweep = s.sweeps[name]
             b = self.backlash[name]
             idx = np.argwhere(np.isfinite(b) & (b <= cap))
+            phase = sweep.phase[idx[:, 0], idx[:, 1]]
             cp = locate_contacts(self.flex_table, self.rigid_table, s.deformation.scaled(scale),
-                                 sweep.phase[idx[:, 0], idx[:, 1]], sweep.omega[idx[:, 0]], s.z_c,
-                                 s.rigid_pitch_radius, self.root.critical_height)
+                                 phase, sweep.omega[idx[:, 0]], s.z_c, s.rigid_pitch_radius,
+                                 self.root.critical_height)
             self._contacts[name] = (idx, cp)
+            self.pair_k[idx[:, 0], k * s.z_f + idx[:, 1]] = pair_stiffness(
+                self.normal_stiffness, cp.arm, cp.radius, s.rigid_pitch_radius,
+                np.where(self.is_supported(name, phase), np.inf, self.ring_stiffness))
         self._cap = cap
+        self.sharing.set_stiffness(self.pair_k)
+
+    def is_supported(self, name: str, phase: np.ndarray) -> np.ndarray:
+        """Whether the rim rests on the wave generator at these tooth phases (rad) in section ``name``."""
+        grid = self.support_phi
+        step = grid[1] - grid[0]
+        i = np.round((np.mod(np.asarray(phase) - grid[0], 2.0 * np.pi)) / step).astype(int) % len(grid)
+        return self.supported[name][i]
 
     def contacts(self, name: str) -> tuple[np.ndarray, ContactPoints]:
         return self._contacts[name]
@@ -167,7 +194,9 @@ class DriveRating:
         t = float(torque_nm) * 1e3
         names = [n for n, _, _ in self.sections]
         forces_all, delta = self.sharing.solve(t)
-        self._ensure_contacts(float(delta.max()) if t > 0 else 0.0)
+        while t > 0 and float(delta.max()) > self._cap:  # pairs engaged beyond the located ones: locate, re-solve
+            self._ensure_contacts(float(delta.max()))
+            forces_all, delta = self.sharing.solve(t)
         z = s.z_f
         forces = {n: forces_all[:, k * z:(k + 1) * z] for k, n in enumerate(names)}
         contact, tooth_root, edge, edge_p = {}, {}, {}, {}
@@ -323,6 +352,7 @@ class DriveRating:
                 "loaded_teeth_min": int((f > 0).sum(axis=1).min()), "loaded_teeth_max": int((f > 0).sum(axis=1).max()),
                 "max_tooth_force_n": float(f.max(initial=0.0)),
                 "max_contact_stress_mpa": float(case.contact_stress[name].max(initial=0.0)),
+                "rim_on_wave_generator_deg": float(360.0 * self.supported[name].mean()),
             })
         cycles_per_hour = 60.0 * s.input_speed_rpm * s.waves
         mat = s.flex_material
@@ -348,9 +378,15 @@ class DriveRating:
                 "torque_nm": case.torque / 1e3,
                 "loaded_flank": "left (the drive is symmetric: the other sense mirrors it)",
                 "pair_stiffness_n_per_mm": self.stiffness, "slice_width_mm": self.slice_width,
+                "normal_stiffness_n_per_mm": self.normal_stiffness,
+                "ring_radial_stiffness_n_per_mm": self.ring_stiffness,
+                "loaded_pairs_unsupported_max": int(sum(
+                    ((case.forces[n] > 0) & ~self.is_supported(n, s.sweeps[n].phase)).sum(axis=1)
+                    for n, _, _ in self.sections).max()),
                 "mesh_stiffness_n_per_mm_um": s.mesh_stiffness,
                 "windup_at_pitch_circle_max_mm": float(case.delta.max()) if case.torque > 0 else 0.0,
-                "sections": [{k: sec[k] for k in ("name", "loaded_teeth_min", "loaded_teeth_max", "max_tooth_force_n")}
+                "sections": [{k: sec[k] for k in ("name", "loaded_teeth_min", "loaded_teeth_max", "max_tooth_force_n",
+                                                  "rim_on_wave_generator_deg")}
                              for sec in sections],
                 "loaded_teeth_max": int(sum((case.forces[n] > 0).sum(axis=1) for n, _, _ in self.sections).max()),
             },

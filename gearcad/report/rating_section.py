@@ -12,10 +12,13 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from gearcad.design import DriveDesign
 from gearcad.geometry.chain import ProfileSet, conjugate_pair
 from gearcad.geometry.curves import Profile
 from gearcad.geometry.meshing import MeshingAnalysis, analyse_drive
+from gearcad.rating.contact import hertz_line_contact
 from gearcad.rating.drive import involute_design, rating_setup
 from gearcad.rating.rate import DriveRating, LoadCase
 
@@ -32,8 +35,10 @@ ASSUMPTIONS = [
     ("Root stress = rim bending x the root factor calibrated on FE of the toothed rim (min fillet radius, root depth, "
      "pressure angle, rim and tooth outline; within 6 % of the FE on 13 geometries outside the calibration) + "
      "tooth-load bending (Lewis at the ISO 30-degree section) x Dolan-Broghamer, added at their peaks."),
-    ("Load sharing: one circumferential windup for all teeth; linear pair stiffness c' (ISO 6336-1 order) per "
-     "third of the face width; a pair carries load once the windup exceeds its loaded-flank backlash."),
+    ("Load sharing: one circumferential windup for all teeth; each pair's stiffness from its contact normal: c' "
+     "(ISO 6336-1 order) per third of the face width in series with the rim's radial yield, rigid where the wave "
+     "generator pushes the rim out, the free ring's bending elsewhere; a pair carries load once the windup "
+     "exceeds its loaded-flank backlash (the unloaded map)."),
     ("Hertz line contact per loaded pair with the exact radii of curvature at the contact point; relative radius "
      "capped at 100 modules (near-conformal contact)."),
     ("Torsional shear of thin-walled tubes (rim, cup wall) and of the diaphragm at its inner edge; cup wall twist "
@@ -76,6 +81,26 @@ def rate(design: DriveDesign, flexspline: Profile, meshing: MeshingAnalysis, tor
     return RatingRun(r, case, rated, rated_by, float(min(factors.values())), governing, r.margin(case) >= 1.0)
 
 
+def governing_contact(rating: DriveRating, case: LoadCase) -> dict[str, Any]:
+    """The most stressed Hertzian pair of a load case: where it is, its radii and its load (empty if none)."""
+    best: dict[str, Any] = {}
+    for name, _, _ in rating.sections:
+        stress = case.contact_stress[name]
+        if stress.max(initial=0.0) <= best.get("contact_stress_mpa", 0.0):
+            continue
+        idx, cp = rating.contacts(name)
+        j = int(np.argmax(stress[idx[:, 0], idx[:, 1]]))
+        a, z = idx[j]
+        force = float(case.forces[name][a, z])
+        curvature = float(cp.flex_curvature[j] + cp.rigid_curvature[j])
+        best = {"section": name, "contact_stress_mpa": float(stress[a, z]),
+                "tooth_angle_from_major_axis_deg": float(np.degrees(rating.setup.sweeps[name].phase[a, z])),
+                "flexspline_segment": str(cp.flex_label[j]), "rigid_segment": str(cp.rigid_label[j]),
+                "relative_radius_mm": 1.0 / max(curvature, 1.0 / rating.contact_cap_radius),
+                "normal_load_n_per_mm": force * rating.setup.rigid_pitch_radius / float(cp.arm[j]) / rating.slice_width}
+    return best
+
+
 def _summary(rr: RatingRun) -> dict[str, Any]:
     locs = rr.case.locations
     root = max((v for k, v in locs.items() if k.startswith("root_")), key=lambda v: v["max_mpa"])
@@ -84,6 +109,7 @@ def _summary(rr: RatingRun) -> dict[str, Any]:
             "rim_stress_concentration": rr.rating.rim_kt,
             "min_fillet_radius_mm": rr.rating.root.min_fillet_radius,
             "loaded_teeth_max": int(sum((f > 0).sum(axis=1) for f in rr.case.forces.values()).max()),
+            "governing_contact": governing_contact(rr.rating, rr.case),
             "min_safety_factor": rr.min_safety_factor, "rated_torque_nm": rr.rated_torque,
             "rated_torque_by_criterion_nm": rr.rated_by}
 
@@ -101,6 +127,14 @@ def involute_comparison(ps: ProfileSet, torque_nm: float) -> dict[str, Any]:
     pair = conjugate_pair(inv)
     invr = rate(inv, pair.flexspline, analyse_drive(inv, pair.flexspline, pair.rigid_theoretical), torque_nm)
     c, i = _summary(ctc), _summary(invr)
+    gc, gi = c["governing_contact"], i["governing_contact"]
+    same_load = {}
+    if gc and gi:
+        # both governing contacts under the CTC one's load per length: what the radii of curvature alone do
+        load = gc["normal_load_n_per_mm"]
+        for key, g, rr in (("ctc", gc, ctc), ("involute", gi, invr)):
+            p, _ = hertz_line_contact(np.array([load]), np.array([1.0 / g["relative_radius_mm"]]), rr.rating.e_star)
+            same_load[f"{key}_mpa"] = float(p[0])
     return {
         "what": "same module, teeth, w0, hob addendum/dedendum, datum thickness and pressure angle; involute = "
                 "straight-sided hob with ISO 53 fillets (0.38 m tip, 0.2 m root); both with the theoretical "
@@ -113,6 +147,7 @@ def involute_comparison(ps: ProfileSet, torque_nm: float) -> dict[str, Any]:
         "contact_stress_ratio_ctc_to_involute": (c["max_contact_stress_mpa"] / i["max_contact_stress_mpa"]
                                                  if i["max_contact_stress_mpa"] > 0 else None),
         "root_stress_ratio_ctc_to_involute": c["root_stress_max_mpa"] / i["root_stress_max_mpa"],
+        "governing_contact_at_the_same_load": {"normal_load_n_per_mm": gc.get("normal_load_n_per_mm"), **same_load},
     }
 
 
