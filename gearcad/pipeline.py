@@ -496,7 +496,11 @@ class StartStepReimport:
     def run(self, ctx: BuildContext) -> None:
         from gearcad.checks.step import start_reimport
 
-        ctx.reimport = start_reimport(sorted(ctx.layout.step_dir.glob("*.step")), ctx.design.export.check_workers)
+        layout = ctx.layout
+        assemblies = [layout.assembly_step, layout.deformed_assembly_step]  # structure and parts: no transfer
+        files = [p for p in sorted(layout.step_dir.glob("*.step")) if p not in assemblies]
+        ctx.reimport = start_reimport(files, ctx.design.export.check_workers,
+                                      [p for p in assemblies if p.is_file()])
 
 
 class ExportGlb:
@@ -529,22 +533,29 @@ class CheckGlb:
 
 
 class CheckStep:
-    """Every STEP file re-imported (worker processes): valid, solid count, volume, names.
+    """Every STEP file read back (worker processes): valid, solid count, volume, names.
 
-    Waits for the workers of :class:`StartStepReimport` if it ran, else starts them here.
+    Part files are re-imported by OCC; an assembly is checked by its structure and against the part files it
+    repeats (:func:`gearcad.checks.step.assembly_summary`). Waits for the workers of :class:`StartStepReimport`
+    if it ran, else starts them here.
     """
 
     name = "check step (re-import)"
 
     def run(self, ctx: BuildContext) -> None:
-        from gearcad.checks.step import check_step, start_reimport
+        from gearcad.checks.step import assembly_summary, check_step, start_reimport
 
-        job = ctx.reimport or start_reimport([e.path for e in ctx.step_expected], ctx.design.export.check_workers)
+        job = ctx.reimport or start_reimport([e.path for e in ctx.step_expected if e.children is None],
+                                             ctx.design.export.check_workers,
+                                             [e.path for e in ctx.step_expected if e.children is not None])
         back = job.results()
         unread = [e.key for e in ctx.step_expected if str(e.path) not in back]
         require(not unread, f"STEP files not re-imported: {unread}")
+        by_key = {e.key: back[str(e.path)] for e in ctx.step_expected}
         for e in ctx.step_expected:
             s = back[str(e.path)]
+            if e.children is not None:
+                s = assembly_summary(str(e.path), s, {c: by_key[c] for c in e.children if c in by_key})
             check_step(e.key, s, e.volume_mm3, e.solids, label=e.label, children=e.children)
             ctx.step_volumes[e.key] = s["volume_mm3"]
         for name, r in ctx.part_checks.items():
@@ -683,7 +694,7 @@ def verify_folder(folder: Path, workers: int = 2) -> dict[str, Any]:
     from gearcad.checks.folder import dxf_loops, read_checked, vertices_on_outline
     from gearcad.checks.glb import read_glb
     from gearcad.checks.mesh import check_mesh, count_teeth, load_mesh, read_3mf, section_points, toothed_points
-    from gearcad.checks.step import check_step, reimport_all
+    from gearcad.checks.step import assembly_summary, check_step, reimport_all
 
     folder = Path(folder)
     rep_path = folder / "report.json"
@@ -749,9 +760,15 @@ def verify_folder(folder: Path, workers: int = 2) -> dict[str, Any]:
             + rep["parts"]["wave_generator"]["volume_mm3"],
             1 + rep["parts"]["rigid_spline"]["solids"] + rep["parts"]["wave_generator"]["solids"],
             "harmonic_drive_deformed", ["flexspline_deformed", "rigid_spline", "wave_generator"])
-    back = reimport_all(list(step), workers)
+    back = reimport_all([p for p, e in step.items() if e[4] is None], workers,
+                        [p for p, e in step.items() if e[4] is not None])
+    by_name = {e[0]: back[str(p)] for p, e in step.items()}
     for path, (_name, volume, solids, label, children) in step.items():
-        read_checked(path, "STEP file", partial(check_step, f"{path}", back[str(path)], volume, solids, label=label,
+        summary = back[str(path)]
+        if children is not None:
+            summary = read_checked(path, "STEP file", partial(assembly_summary, str(path), summary,
+                                                              {c: by_name[c] for c in children if c in by_name}))
+        read_checked(path, "STEP file", partial(check_step, f"{path}", summary, volume, solids, label=label,
                                                 children=children))
     return out
 

@@ -8,18 +8,15 @@ from collections.abc import Sequence
 from build123d import Compound, Face, Location, Shape, Solid, Wire
 from OCP.BRepAlgoAPI import BRepAlgoAPI_Cut
 from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeSolid, BRepBuilderAPI_Sewing
-from OCP.BRepCheck import BRepCheck_Analyzer
-from OCP.BRepGProp import BRepGProp
 from OCP.BRepLib import BRepLib
 from OCP.BRepOffsetAPI import BRepOffsetAPI_ThruSections
-from OCP.GProp import GProp_GProps
-from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_ShapeEnum, TopAbs_SHELL, TopAbs_SOLID
-from OCP.TopExp import TopExp_Explorer
+from OCP.TopAbs import TopAbs_SHELL
 from OCP.TopoDS import TopoDS
 from OCP.TopTools import TopTools_ListOfShape
 
 from gearcad.cad.sketch import Curve2D, closed_wire
 from gearcad.errors import GeometryError
+from gearcad.occ import count_solids, is_valid, sub_shapes, volume
 
 __all__ = ["circle_wire", "count_solids", "cut_all", "extrude", "hole_circles", "is_valid", "ruled_ring", "sub_shapes",
            "volume"]
@@ -63,35 +60,6 @@ def ruled_ring(outer0: Sequence[Curve2D], inner0: Sequence[Curve2D], outer1: Seq
     solid = BRepBuilderAPI_MakeSolid(TopoDS.Shell_s(shell)).Solid()
     BRepLib.OrientClosedSolid_s(solid)
     return Solid(solid)
-
-
-def volume(shape: Shape) -> float:
-    """Volume (mm^3) by Gauss integration over the B-rep."""
-    props = GProp_GProps()
-    BRepGProp.VolumeProperties_s(shape.wrapped, props)
-    return float(props.Mass())
-
-
-_DOWNCAST = {TopAbs_SOLID: TopoDS.Solid_s, TopAbs_SHELL: TopoDS.Shell_s, TopAbs_FACE: TopoDS.Face_s,
-             TopAbs_EDGE: TopoDS.Edge_s}
-
-
-def sub_shapes(shape, kind: TopAbs_ShapeEnum) -> list:
-    """Every sub-shape of ``kind`` (solid, shell, face or edge) of a ``TopoDS_Shape``, downcast, in explorer order."""
-    cast, out, exp = _DOWNCAST[kind], [], TopExp_Explorer(shape, kind)
-    while exp.More():
-        out.append(cast(exp.Current()))
-        exp.Next()
-    return out
-
-
-def count_solids(shape: Shape) -> int:
-    return len(sub_shapes(shape.wrapped, TopAbs_SOLID))
-
-
-def is_valid(shape: Shape) -> bool:
-    """BRepCheck_Analyzer on the whole shape."""
-    return bool(BRepCheck_Analyzer(shape.wrapped).IsValid())
 
 
 def _args(*shapes: Shape) -> TopTools_ListOfShape:

@@ -7,10 +7,16 @@ thousands of edges (the default rigid spline's transfer took 9.3 s with it,
 1.5 s without). The check is the stricter for it: the solids must come back
 valid and with their volume without having been repaired.
 
+An assembly file repeats the B-reps of the part files: it is not transferred
+again but checked by its structure and against the part files' B-reps
+(:mod:`gearcad.checks.step_graph`, :func:`assembly_summary`); every file's
+product tree is read by that second reader, the part files' shapes by OCC.
+
 Reading is still the slowest check, so :func:`reimport_all` spreads the files
 over worker processes: fresh interpreters running
-``python -m gearcad.checks.step FILE...`` (no fork of a process holding
-OpenCASCADE's thread pools, no ``__main__`` guard needed by callers).
+``python -m gearcad.checks.step FILE... [--structure FILE...]`` (no fork of a
+process holding OpenCASCADE's thread pools, no ``__main__`` guard needed by
+callers). The workers import OCP only, not build123d (seconds per worker).
 """
 
 from __future__ import annotations
@@ -19,20 +25,31 @@ import json
 import math
 import subprocess
 import sys
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+from OCP.IFSelect import IFSelect_ReturnStatus
+from OCP.Resource import Resource_DataMapOfAsciiStringAsciiString
+from OCP.STEPCAFControl import STEPCAFControl_Reader
+from OCP.TCollection import TCollection_AsciiString, TCollection_ExtendedString
+from OCP.TDataStd import TDataStd_Name
+from OCP.TDF import TDF_Label, TDF_LabelSequence
+from OCP.TDocStd import TDocStd_Document
+from OCP.XCAFDoc import XCAFDoc_DocumentTool, XCAFDoc_ShapeTool
+
 from gearcad.checks import require
 from gearcad.checks.limits import STEP_REL_VOLUME
+from gearcad.checks.step_graph import PLACEMENT_TOLERANCE, Product, StepGraph, compare_products
+from gearcad.occ import count_solids, is_valid, volume
 
-__all__ = ["Reimport", "check_step", "read_step", "reimport_all", "start_reimport", "step_summary"]
+__all__ = ["Reimport", "assembly_summary", "check_step", "read_step", "reimport_all", "start_reimport",
+           "step_summary"]
 
 
 def _label_name(label) -> str:
-    from OCP.TCollection import TCollection_AsciiString
-    from OCP.TDataStd import TDataStd_Name
-
     attr = TDataStd_Name()
     if label.FindAttribute(TDataStd_Name.GetID_s(), attr):
         return TCollection_AsciiString(attr.Get()).ToCString()
@@ -41,14 +58,6 @@ def _label_name(label) -> str:
 
 def read_step(path: str) -> tuple[Any, str, list[str]]:
     """The shape (``TopoDS_Shape``) of a STEP file, its top-level name and its components' names."""
-    from OCP.IFSelect import IFSelect_ReturnStatus
-    from OCP.Resource import Resource_DataMapOfAsciiStringAsciiString
-    from OCP.STEPCAFControl import STEPCAFControl_Reader
-    from OCP.TCollection import TCollection_AsciiString, TCollection_ExtendedString
-    from OCP.TDF import TDF_Label, TDF_LabelSequence
-    from OCP.TDocStd import TDocStd_Document
-    from OCP.XCAFDoc import XCAFDoc_DocumentTool, XCAFDoc_ShapeTool
-
     doc = TDocStd_Document(TCollection_ExtendedString("XCAF"))
     reader = STEPCAFControl_Reader()
     reader.SetNameMode(True)
@@ -73,16 +82,57 @@ def read_step(path: str) -> tuple[Any, str, list[str]]:
     return XCAFDoc_ShapeTool.GetShape_s(top), _label_name(top), children
 
 
-def step_summary(path: str) -> dict[str, Any]:
-    """Volume, solid count, validity and top-level names of a STEP file (runs in a worker)."""
-    from build123d import Shape
+def step_summary(path: str, transfer: bool = True) -> dict[str, Any]:
+    """What a STEP file holds, read back in a worker.
 
-    from gearcad.cad.solids import count_solids, is_valid, volume
+    Every file: its product tree by :class:`~gearcad.checks.step_graph.StepGraph` (``tree``, ``entities``) and
+    the entity count of OCC's parser (``occ_entities``). With ``transfer`` (a part file) also OCC's shape:
+    volume, solid count, validity and the XCAF names; without it (an assembly, see :func:`assembly_summary`)
+    the names come from the product tree.
+    """
+    graph = StepGraph(path)
+    tree = graph.products()
+    out: dict[str, Any] = {"entities": len(graph), "tree": tree.to_json()}
+    if transfer:
+        topo, label, children = read_step(path)
+        return {"volume_mm3": volume(topo), "solids": count_solids(topo), "valid": is_valid(topo),
+                "label": label, "children": children, **out}
+    return {**out, "label": tree.name, "children": tree.child_names(), "occ_entities": _occ_entities(path)}
 
-    topo, label, children = read_step(path)
-    shape: Shape = Shape(topo)
-    return {"volume_mm3": volume(shape), "solids": count_solids(shape), "valid": is_valid(shape),
-            "label": label, "children": children}
+
+def _occ_entities(path: str) -> int:
+    """Entities of the file as OCC's STEP parser reads them (no shape transfer)."""
+    reader = STEPCAFControl_Reader()
+    require(reader.ReadFile(path) == IFSelect_ReturnStatus.IFSelect_RetDone, f"{path}: not a readable STEP file")
+    return int(reader.Reader().StepModel().NbEntities())
+
+
+def assembly_summary(path: str, summary: dict[str, Any], parts: dict[str, dict[str, Any]],
+                     placements: dict[str, np.ndarray] | None = None) -> dict[str, Any]:
+    """An assembly's :func:`step_summary` (read without transfer) completed from its part files' summaries.
+
+    Each child product must equal the product tree of its part file (``parts[name]``, re-imported in full) solid
+    by solid, and sit at ``placements[name]`` (default: where the part file has it, the identity); the
+    assembly's volume and validity are then its parts'.
+
+    Raises:
+        CheckError: the two parsers disagree, a part is missing, differs from its file or is misplaced.
+    """
+    require(summary["entities"] == summary["occ_entities"],
+            f"{path}: {summary['entities']} entities, OCC's STEP parser reads {summary['occ_entities']}")
+    tree = Product.from_json(summary["tree"])
+    volume_mm3, valid, problems = 0.0, True, []
+    for placement, child in tree.children:
+        require(child.name in parts, f"{path}: {child.name} has no part file to compare with")
+        part = parts[child.name]
+        want = (placements or {}).get(child.name, np.eye(4))
+        if not np.allclose(placement, want, rtol=0, atol=PLACEMENT_TOLERANCE):
+            problems.append(f"{path}: {child.name} is not at its place in the assembly")
+        problems += compare_products(path, child, Product.from_json(part["tree"]), child.name)
+        volume_mm3 += part["volume_mm3"]
+        valid = valid and part["valid"]
+    require(not problems, "; ".join(problems))
+    return {**summary, "volume_mm3": volume_mm3, "solids": tree.solid_count(), "valid": valid}
 
 
 @dataclass
@@ -91,6 +141,11 @@ class Reimport:
 
     procs: list[subprocess.Popen[str]]
     done: dict[str, dict[str, Any]] = field(default_factory=dict)
+
+    def extend(self, other: Reimport) -> None:
+        """Wait for ``other``'s workers too (files written later, read beside these)."""
+        self.procs += other.procs
+        self.done.update(other.done)
 
     def results(self) -> dict[str, dict[str, Any]]:
         """:func:`step_summary` of every file, by path (waits for the workers).
@@ -107,26 +162,39 @@ class Reimport:
         return self.done
 
 
-def start_reimport(paths: list[Path], workers: int) -> Reimport:
-    """Start re-importing ``paths`` in ``workers`` worker processes (0: now, in this process) and return at once.
+def start_reimport(paths: list[Path], workers: int, structure: Sequence[Path] = ()) -> Reimport:
+    """Start reading ``paths`` (shapes transferred) and ``structure`` (assemblies: no transfer) back in ``workers``
+    worker processes (0: now, in this process) and return at once.
 
-    The files are spread over the workers largest first onto the least loaded one.
+    The files are spread over the workers, the costliest first, onto the least loaded one.
     """
+    jobs = [(Path(p), True) for p in paths] + [(Path(p), False) for p in structure]
     if workers <= 0:
-        return Reimport([], {str(p): step_summary(str(p)) for p in paths})
-    groups: list[list[str]] = [[] for _ in range(min(workers, len(paths)))]
-    loads = [0] * len(groups)
-    for p in sorted(paths, key=lambda p: -p.stat().st_size):  # largest first onto the least loaded worker
+        return Reimport([], {str(p): step_summary(str(p), transfer) for p, transfer in jobs})
+    groups: list[list[tuple[str, bool]]] = [[] for _ in range(min(workers, len(jobs)))]
+    loads = [0.0] * len(groups)
+    for p, transfer in sorted(jobs, key=lambda job: -_cost(*job)):
         k = loads.index(min(loads))
-        groups[k].append(str(p))
-        loads[k] += p.stat().st_size
-    return Reimport([subprocess.Popen([sys.executable, "-m", "gearcad.checks.step", *g], stdout=subprocess.PIPE,
+        groups[k].append((str(p), transfer))
+        loads[k] += _cost(p, transfer)
+    return Reimport([subprocess.Popen([sys.executable, "-m", "gearcad.checks.step", *_argv(g)], stdout=subprocess.PIPE,
                                       stderr=subprocess.PIPE, encoding="utf-8") for g in groups])
 
 
-def reimport_all(paths: list[Path], workers: int) -> dict[str, dict[str, Any]]:
+def _cost(path: Path, transfer: bool) -> float:
+    """Relative CPU of reading ``path`` back (a shape transfer costs about five times the structure read)."""
+    return path.stat().st_size * (1.0 if transfer else 0.2)
+
+
+def _argv(group: list[tuple[str, bool]]) -> list[str]:
+    full = [p for p, transfer in group if transfer]
+    structure = [p for p, transfer in group if not transfer]
+    return full + (["--structure", *structure] if structure else [])
+
+
+def reimport_all(paths: list[Path], workers: int, structure: Sequence[Path] = ()) -> dict[str, dict[str, Any]]:
     """:func:`step_summary` of every file in ``workers`` worker processes (0: in this process)."""
-    return start_reimport(paths, workers).results()
+    return start_reimport(paths, workers, structure).results()
 
 
 def check_step(name: str, summary: dict[str, Any], volume: float, solids: int, label: str | None = None,
@@ -143,5 +211,11 @@ def check_step(name: str, summary: dict[str, Any], volume: float, solids: int, l
                 f"{name}: STEP parts {summary['children']}, expected {children}")
 
 
-if __name__ == "__main__":  # worker: python -m gearcad.checks.step FILE... -> JSON on stdout
-    print(json.dumps({p: step_summary(p) for p in sys.argv[1:]}))
+def _main(argv: list[str]) -> None:
+    full, structure = (argv[:argv.index("--structure")], argv[argv.index("--structure") + 1:]) \
+        if "--structure" in argv else (argv, [])
+    print(json.dumps({p: step_summary(p) for p in full} | {p: step_summary(p, transfer=False) for p in structure}))
+
+
+if __name__ == "__main__":  # worker: python -m gearcad.checks.step FILE... [--structure FILE...] -> JSON on stdout
+    _main(sys.argv[1:])
