@@ -364,17 +364,6 @@ class CheckBrep:
         ctx.step_expected.append(StepExpectation(
             "assembly", ctx.layout.assembly_step, sum(ctx.part_checks[p.name].volume_mm3 for p in parts),
             sum(p.expected_solids for p in parts), label="harmonic_drive", children=[p.name for p in parts]))
-        if ctx.deformed is not None:
-            rigid, wg, rim_volume = parts.rigid_spline, parts.wave_generator, ctx.deformed["volume_mm3"]
-            ctx.step_expected += [
-                StepExpectation("flexspline_deformed", ctx.layout.deformed_step, rim_volume, 1,
-                                label="flexspline_deformed"),
-                StepExpectation("assembly_deformed", ctx.layout.deformed_assembly_step,
-                                rim_volume + ctx.part_checks[rigid.name].volume_mm3
-                                + ctx.part_checks[wg.name].volume_mm3,
-                                1 + rigid.expected_solids + wg.expected_solids, label="harmonic_drive_deformed",
-                                children=["flexspline_deformed", "rigid_spline", "wave_generator"]),
-            ]
 
 
 def _solid_volume(shape: Any, index: int) -> float:
@@ -476,20 +465,53 @@ class Interference3D:
         ctx.interference_3d = result
 
 
+def _write_deformed(ctx: BuildContext) -> dict[str, Any]:
+    from gearcad.cad.deformed import write_deformed
+
+    deformed = write_deformed(ctx.require_profiles(), ctx.require_parts(), ctx.layout, omega=0.0)
+    deformed["files"] = {k: ctx.layout.relative(v) for k, v in deformed["files"].items()}
+    return deformed
+
+
+class StartExportDeformed:
+    """The deformed rim and the deformed assembly, built and written by a forked child beside the exports."""
+
+    name = "export deformed: start"
+
+    def run(self, ctx: BuildContext) -> None:
+        ctx.background["export deformed"] = Forked.start(lambda: _write_deformed(ctx))
+
+
 class ExportDeformed:
+    """The deformed export's result (waits for :class:`StartExportDeformed`'s child, or runs it here); its two STEP
+    files are handed to re-import workers. Needs the B-rep volumes of :class:`CheckBrep`."""
+
     name = "export deformed"
 
     def run(self, ctx: BuildContext) -> None:
-        from gearcad.cad.deformed import write_deformed
+        from gearcad.checks.step import start_reimport
 
-        deformed = write_deformed(ctx.require_profiles(), ctx.require_parts(), ctx.layout, omega=0.0)
-        files = deformed["files"]
-        deformed["files"] = {k: ctx.layout.relative(v) for k, v in files.items()}
-        ctx.deformed = deformed
+        job = ctx.background.pop("export deformed", None)
+        ctx.deformed = deformed = job.result() if job is not None else _write_deformed(ctx)
+        if job is not None:
+            ctx.timings["export deformed: in the child"] = round(job.seconds, 4)
+        parts, layout = ctx.require_parts(), ctx.layout
+        rigid, wg, rim_volume = parts.rigid_spline, parts.wave_generator, deformed["volume_mm3"]
+        ctx.step_expected += [
+            StepExpectation("flexspline_deformed", layout.deformed_step, rim_volume, 1, label="flexspline_deformed"),
+            StepExpectation("assembly_deformed", layout.deformed_assembly_step,
+                            rim_volume + ctx.part_checks[rigid.name].volume_mm3 + ctx.part_checks[wg.name].volume_mm3,
+                            1 + rigid.expected_solids + wg.expected_solids, label="harmonic_drive_deformed",
+                            children=["flexspline_deformed", "rigid_spline", "wave_generator"]),
+        ]
+        if ctx.reimport is not None:
+            ctx.reimport.extend(start_reimport([layout.deformed_step], ctx.design.export.check_workers,
+                                               [layout.deformed_assembly_step]))
 
 
 class StartStepReimport:
-    """Every STEP file of the folder handed to re-import workers, which run beside the next stages."""
+    """The part and assembly STEP files handed to re-import workers, which run beside the next stages (the deformed
+    ones follow in :class:`ExportDeformed`)."""
 
     name = "check step: start re-import"
 
@@ -497,10 +519,8 @@ class StartStepReimport:
         from gearcad.checks.step import start_reimport
 
         layout = ctx.layout
-        assemblies = [layout.assembly_step, layout.deformed_assembly_step]  # structure and parts: no transfer
-        files = [p for p in sorted(layout.step_dir.glob("*.step")) if p not in assemblies]
-        ctx.reimport = start_reimport(files, ctx.design.export.check_workers,
-                                      [p for p in assemblies if p.is_file()])
+        ctx.reimport = start_reimport([layout.step(p.name) for p in ctx.require_parts()],
+                                      ctx.design.export.check_workers, [layout.assembly_step])
 
 
 class ExportGlb:
@@ -575,14 +595,15 @@ BUILD_STAGES: list[Stage] = [
     CouponsStage(),
     Solids(),
     StartInterference3D(),
+    StartExportDeformed(),
     ExportStepStl(),
-    ExportDeformed(),
     StartStepReimport(),
     Export3mfDxf(),
     CheckBrep(),
     BomStage(),
     CheckMeshes(),
     CheckDxf(),
+    ExportDeformed(),
     Interference3D(),
     ExportGlb(),
     CheckGlb(),
