@@ -17,6 +17,8 @@ from gearcad.report.viewer import viewer_section
 
 __all__ = ["write_html"]
 
+_REPORTS = ("report.json", "report.html")
+
 _CSS = (
     "\nbody{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;margin:2em auto;max-width:1100px;color:#222;"
     "padding:0 1em}\n"
@@ -287,7 +289,9 @@ def write_html(report: dict[str, Any], folder: Path) -> Path:
         parts.append("<h2>Checks</h2>")
         parts.append(_table(["check", "value", "unit", "limit", "result"], checks))
 
-    files = sorted(p for p in folder.rglob("*") if p.is_file() and p.name != "report.html")
+    # not the reports themselves: report.json's size changes with its wall times, and report.html would be the same
+    # bytes on every run of the same inputs but for it
+    files = sorted(p for p in folder.rglob("*") if p.is_file() and str(p.relative_to(folder)) not in _REPORTS)
     parts.append("<h2>Files</h2>")
     parts.append(_table(["file", "bytes"], [[str(p.relative_to(folder)), p.stat().st_size] for p in files]))
     parts.append("</body></html>")
