@@ -28,6 +28,7 @@ Layout under the output folder::
 
 from __future__ import annotations
 
+import ctypes
 import io
 import os
 import re
@@ -438,8 +439,13 @@ def write_3mf(path: Path, vertices: np.ndarray, triangles: np.ndarray, name: str
     model.SetUnit(lib3mf.ModelUnit.MilliMeter)
     obj = model.AddMeshObject()
     obj.SetName(name)
-    obj.SetGeometry([lib3mf.Position((float(x), float(y), float(z))) for x, y, z in vertices],
-                    [lib3mf.Triangle((int(a), int(b), int(c))) for a, b, c in triangles])
+    # the arrays handed to lib3mf's C call as they are (its Position/Triangle structs are packed float32 x 3 and
+    # uint32 x 3): MeshObject.SetGeometry would build a Python object per vertex and triangle first (10x slower)
+    v = np.ascontiguousarray(vertices, dtype=np.float32)
+    t = np.ascontiguousarray(triangles, dtype=np.uint32)
+    wrapper.checkError(obj, wrapper.lib.lib3mf_meshobject_setgeometry(
+        obj._handle, ctypes.c_uint64(len(v)), (lib3mf.Position * len(v)).from_buffer(v),
+        ctypes.c_uint64(len(t)), (lib3mf.Triangle * len(t)).from_buffer(t)))
     obj.SetUUID(str(uuid.uuid5(_UUID_NS, "object:" + name)))
     item = model.AddBuildItem(obj, wrapper.GetIdentityTransform())
     item.SetUUID(str(uuid.uuid5(_UUID_NS, "item:" + name)))

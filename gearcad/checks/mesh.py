@@ -8,6 +8,8 @@ sketched pitch and measured against the profile.
 
 from __future__ import annotations
 
+import re
+import zipfile
 from pathlib import Path
 from typing import Any
 
@@ -15,7 +17,7 @@ import numpy as np
 
 from gearcad.cad.part import DrivePart
 from gearcad.cad.sketch import dense_polyline_distance
-from gearcad.checks import require
+from gearcad.checks import CheckError, require
 from gearcad.checks.limits import MESH_REL_VOLUME
 from gearcad.geometry.curves import polar_angle, rotate
 
@@ -28,18 +30,35 @@ def load_mesh(path: Path):
     return trimesh.load(str(path), force="mesh")
 
 
-def read_3mf(path: Path) -> tuple[str, np.ndarray, np.ndarray]:
-    """Name, vertices and triangles of the single mesh object of a 3MF file (lib3mf)."""
-    import lib3mf
+_3MF_MODEL = "3D/3dmodel.model"
+_3MF_VERTEX = re.compile(rb'<vertex x="([^"]*)" y="([^"]*)" z="([^"]*)" */>')
+_3MF_TRIANGLE = re.compile(rb'<triangle v1="(\d+)" v2="(\d+)" v3="(\d+)" */>')
+_3MF_OBJECT = re.compile(rb'<object id="\d+" name="([^"]*)"')
 
-    model = lib3mf.get_wrapper().CreateModel()
-    model.QueryReader("3mf").ReadFromFile(str(path))
-    it = model.GetMeshObjects()
-    require(it.MoveNext(), f"{path}: no mesh object")
-    obj = it.GetCurrentMeshObject()
-    verts = np.array([v.Coordinates[:] for v in obj.GetVertices()], dtype=float)
-    tris = np.array([t.Indices[:] for t in obj.GetTriangleIndices()], dtype=np.int64)
-    return obj.GetName(), verts, tris
+
+def read_3mf(path: Path) -> tuple[str, np.ndarray, np.ndarray]:
+    """Name, vertices and triangles of the single mesh object of a 3MF file.
+
+    Read with the zip and XML text of the file, not with lib3mf (its writer): every ``<vertex>`` and
+    ``<triangle>`` element must parse, the unit must be millimetres, and the coordinates are rounded to
+    single precision as 3MF readers hold them (the same numbers lib3mf's reader gives).
+    """
+    with zipfile.ZipFile(path) as archive:
+        data = archive.read(_3MF_MODEL)
+    require(b'unit="millimeter"' in data[:2000], f"{path}: the 3MF model is not in millimetres")
+    names = _3MF_OBJECT.findall(data)
+    require(len(names) == 1, f"{path}: {len(names)} mesh objects, expected 1")
+    vertices, triangles = _3MF_VERTEX.findall(data), _3MF_TRIANGLE.findall(data)
+    require(len(vertices) == data.count(b"<vertex ") and len(triangles) == data.count(b"<triangle "),
+            f"{path}: unreadable <vertex> or <triangle> elements")
+    try:
+        verts = np.array(vertices, dtype=np.float64).astype(np.float32).astype(np.float64).reshape(-1, 3)
+        tris = np.array(triangles, dtype=np.int64).reshape(-1, 3)
+    except ValueError as exc:
+        raise CheckError(f"{path}: unreadable <vertex> or <triangle> elements ({exc})") from exc
+    require(len(tris) == 0 or (tris.min() >= 0 and tris.max() < len(verts)),
+            f"{path}: a triangle refers to a vertex the file does not hold")
+    return names[0].decode("utf-8"), verts, tris
 
 
 def check_mesh(name: str, mesh, brep_volume: float, per_solid: bool = False) -> dict[str, Any]:
