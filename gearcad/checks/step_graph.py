@@ -33,8 +33,9 @@ from gearcad.checks import CheckError, require
 
 __all__ = ["PLACEMENT_TOLERANCE", "Product", "StepGraph", "compare_products"]
 
-_ENTITY = re.compile(rb"#(\d+)\s*=\s*(.*?)\s*;\s*(?=#\d+\s*=|\Z)", re.S)
-_TOKEN = re.compile(r"'(?:[^']|'')*'|#(\d+)")
+_ENTITY = re.compile(r"#(\d+)\s*=\s*(.*?)\s*;\s*(?=#\d+\s*=|\Z)", re.S)
+_REF = re.compile(r"#(\d+)")
+_STRING = re.compile(r"('(?:[^']|'')*')")
 _BLANKS = re.compile(r"'(?:[^']|'')*'|\s+")
 _SOLIDS = ("MANIFOLD_SOLID_BREP", "BREP_WITH_VOIDS")
 _FORMATIONS = ("PRODUCT_DEFINITION_FORMATION", "PRODUCT_DEFINITION_FORMATION_WITH_SPECIFIED_SOURCE")  # AP203
@@ -69,6 +70,21 @@ class Product:
 def _normal(text: str) -> str:
     """``text`` without blanks outside its strings (line breaks are gone already: Part 21 ignores them)."""
     return _BLANKS.sub(lambda m: m.group(0) if m.group(0).startswith("'") else "", text)
+
+
+def _pieces(text: str) -> list[str]:
+    """``text`` cut at its references: ``[text, number, text, number, ..., text]`` (a ``#`` in a string is text)."""
+    if "'" not in text.replace("''", ""):  # no string but empty ones (most B-rep records): every # is a reference
+        return _REF.split(text)
+    out = [""]
+    for k, chunk in enumerate(_STRING.split(text)):
+        if k % 2:
+            out[-1] += chunk
+        else:
+            first, *rest = _REF.split(chunk)
+            out[-1] += first
+            out += rest
+    return out
 
 
 def _split_args(text: str) -> list[str]:
@@ -114,27 +130,36 @@ class StepGraph:
                 f"{path}: not a complete STEP exchange file")
         start, end = raw.find(b"\nDATA;"), raw.rfind(b"ENDSEC;")
         require(0 < start < end, f"{path}: no DATA section")
-        data = raw[start + 6:end]
+        try:  # line breaks mean nothing in Part 21, not even inside strings
+            data = raw[start + 6:end].decode("ascii").replace("\r", "").replace("\n", "")
+        except UnicodeDecodeError as exc:
+            raise CheckError(f"{path}: not ASCII ({exc})") from exc
         self.entities: dict[int, tuple[str, str]] = {}
         consumed = 0
         for m in _ENTITY.finditer(data):
-            require(not data[consumed:m.start()].strip(), f"{path}: unreadable text before #{int(m.group(1))}")
+            if m.start() != consumed and data[consumed:m.start()].strip():
+                raise CheckError(f"{path}: unreadable text before #{int(m.group(1))}")
             consumed = m.end()
-            body = m.group(2).decode("ascii").replace("\r", "").replace("\n", "")
+            body = m.group(2)
             if " " in body:  # most records have no blank: spare them the string-aware pass
                 body = _normal(body)
             if body.startswith("("):  # a complex entity: its partial types in one record
                 self.entities[int(m.group(1))] = ("", body)
             else:
                 head = body.find("(")
-                require(head > 0 and body.endswith(")"), f"{path}: malformed entity #{int(m.group(1))}")
-                self.entities[int(m.group(1))] = (body[:head].strip(), body[head + 1:-1])
+                if head <= 0 or not body.endswith(")"):
+                    raise CheckError(f"{path}: malformed entity #{int(m.group(1))}")
+                self.entities[int(m.group(1))] = (body[:head], body[head + 1:-1])
         require(not data[consumed:].strip(), f"{path}: unreadable text after the last entity")
-        for n in self.entities:
-            missing = [r for r in self.refs(n) if r not in self.entities]
+        self._pieces = {n: _pieces(text) for n, (_, text) in self.entities.items()}
+        for n, pieces in self._pieces.items():
+            missing = [r for r in pieces[1::2] if int(r) not in self.entities]
             if missing:
                 raise CheckError(f"{path}: #{n} refers to #{missing[0]}, which the file does not hold")
         self._digests: dict[int, bytes] = {}
+        self._by_type: dict[str, list[int]] = {}
+        for n, (t, _) in self.entities.items():
+            self._by_type.setdefault(t, []).append(n)
 
     def __len__(self) -> int:
         return len(self.entities)
@@ -145,7 +170,7 @@ class StepGraph:
 
     def refs(self, n: int) -> list[int]:
         """The entities ``n`` refers to, in order."""
-        return [int(m.group(1)) for m in _TOKEN.finditer(self.entities[n][1]) if m.group(1) is not None]
+        return [int(r) for r in self._pieces[n][1::2]]
 
     def product_name(self, pd: int) -> str:
         """The name of the product of a ``PRODUCT_DEFINITION``."""
@@ -162,7 +187,7 @@ class StepGraph:
         return out
 
     def of_type(self, kind: str) -> list[int]:
-        return [n for n, (t, _) in self.entities.items() if t == kind]
+        return list(self._by_type.get(kind, []))
 
     def args(self, n: int, kind: str | tuple[str, ...] | None = None) -> list[str]:
         """The parameters of entity ``n`` (checked to be of ``kind``, one of ``kind`` if a tuple)."""
@@ -179,17 +204,19 @@ class StepGraph:
             if top in self._digests:
                 stack.pop()
                 continue
-            t, text = self.entities[top]
-            todo = [r for r in self.refs(top) if r not in self._digests]
+            pieces = self._pieces[top]
+            todo = [r for r in map(int, pieces[1::2]) if r not in self._digests]
             if todo:
-                require(top not in path, f"{self.path}: #{top} refers to itself")
+                if top in path:
+                    raise CheckError(f"{self.path}: #{top} refers to itself")
                 path.add(top)
                 stack.extend(todo)
                 continue
             path.discard(top)
-            body = _TOKEN.sub(lambda m: m.group(0) if m.group(1) is None else self._digests[int(m.group(1))].hex(),
-                              text)
-            self._digests[top] = hashlib.blake2b(f"{t}({body})".encode(), digest_size=16).digest()
+            body = pieces.copy()
+            body[1::2] = [self._digests[int(r)].hex() for r in pieces[1::2]]
+            self._digests[top] = hashlib.blake2b(f"{self.entities[top][0]}({''.join(body)})".encode(),
+                                                 digest_size=16).digest()
             stack.pop()
         return self._digests[n]
 
