@@ -89,6 +89,21 @@ def test_local_cluster_listens_on_the_loopback_only():
         opened = listening(me) - before
         # scheduler, its HTTP endpoint, two nannies, two workers: every socket on 127.0.0.1, none on all interfaces
         assert len(opened) >= 6 and {ip for ip, _ in opened} == {"127.0.0.1"}, opened
+        # the workers keep glibc's malloc defaults and run numpy single-threaded (gearcad.explore.cluster)
+        env = client.run(lambda: (os.environ.get("MALLOC_TRIM_THRESHOLD_"), os.environ.get("OMP_NUM_THREADS")))
+        assert set(env.values()) == {(None, "1")}, env
+
+
+def test_dask_default_workers_fix_the_malloc_trim_threshold():
+    """The control for the check above: a LocalCluster with Dask's defaults sets MALLOC_TRIM_THRESHOLD_ in its
+    workers (which costs a sweep point about 30 % more CPU, see gearcad.explore.cluster)."""
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None,
+                      scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"}) as lc, \
+            Client(lc, set_as_default=False) as client:
+        env = client.run(lambda: os.environ.get("MALLOC_TRIM_THRESHOLD_"))
+    assert set(env.values()) == {"65536"}
 
 
 def test_local_sweep_equals_the_points_evaluated_without_dask(local_run):

@@ -36,6 +36,7 @@ from dataclasses import dataclass
 from typing import Any
 from urllib.parse import urlsplit
 
+import dask
 from distributed import Client, LocalCluster, Security, as_completed
 
 from gearcad import __version__
@@ -46,6 +47,12 @@ __all__ = ["ClusterOptions", "dask_client", "local_worker_count", "run_tasks", "
 
 ENV_ADDRESS = "DASK_SCHEDULER_ADDRESS"
 LOOPBACK = "127.0.0.1"
+# The local workers' environment, set before they start (Dask's distributed.nanny.pre-spawn-environ): numpy
+# single-threaded, one process per core. Dask's default also sets MALLOC_TRIM_THRESHOLD_=65536, which fixes
+# glibc's mmap threshold at 128 KiB: every numpy temporary above it (the meshing analysis makes many of a few
+# MB) is then a fresh mmap, faulted in page by page, and a 200/202 sweep point costs about 30 % more CPU
+# (0.70 -> 0.92 s measured in one process). The local cluster leaves glibc's defaults.
+WORKER_ENVIRONMENT = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
 @dataclass(frozen=True)
@@ -144,12 +151,12 @@ def dask_client(options: ClusterOptions, warn: Callable[[str], None] = lambda m:
         if n < 1:
             raise DesignError("--workers", f"must be at least 1, got {n}")
         # one single-threaded process per core; no dashboard; scheduler, nannies, workers and the scheduler's
-        # HTTP (health) endpoint on the loopback only
-        with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host=LOOPBACK, protocol="tcp://",
-                          dashboard_address=None, silence_logs=logging.CRITICAL,
-                          scheduler_kwargs={"dashboard": False, "dashboard_address": f"{LOOPBACK}:0"},
-                          env={"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
-                               "MKL_NUM_THREADS": "1"}) as cluster, \
+        # HTTP (health) endpoint on the loopback only; the workers' environment without MALLOC_TRIM_THRESHOLD_
+        with dask.config.set({"distributed.nanny.pre-spawn-environ": WORKER_ENVIRONMENT}), \
+                LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host=LOOPBACK, protocol="tcp://",
+                             dashboard_address=None, silence_logs=logging.CRITICAL,
+                             scheduler_kwargs={"dashboard": False, "dashboard_address": f"{LOOPBACK}:0"},
+                             env=WORKER_ENVIRONMENT) as cluster, \
                 Client(cluster, set_as_default=False) as client:
             yield client
         return
