@@ -34,7 +34,7 @@ from __future__ import annotations
 import math
 import tomllib
 from dataclasses import dataclass
-from functools import cache
+from functools import cache, lru_cache
 from importlib import resources
 from typing import TYPE_CHECKING
 
@@ -183,12 +183,7 @@ def roller_layout(design: DriveDesign) -> RollerLayout:
     angles = roller_angles(g.rollers, waves, spacing)
     z_mid = flex.length - flex.face_width / 2.0
     z0, z1 = z_mid - width / 2.0, z_mid + width / 2.0
-    model_c = center_radius_for(r_m, np.asarray(angles), roller, offset, waves, design.w0)
-    contact = ring_on_rollers(r_m, np.asarray(angles), model_c, roller, offset, waves)
-    # as built: touching the model's shape scaled to the rollers' rear edge (exact for the field the 3D
-    # check applies; within ~0.2 % of the ring solved on rollers of that reach)
-    built_c = min(center_radius_touching(r_m, contact.orders, contact.amplitudes * z0 / flex.length, a,
-                                         roller + offset) for a in angles)
+    model_c, built_c, contact = _solved(r_m, angles, roller, offset, waves, design.w0, z0 / flex.length)
     _check_spacing(angles, built_c, roller, ROLLER_CLEARANCE_RATIO * d)
     pin = size.bore
     hub = design.dimensions.wave_generator.hub_bore_diameter
@@ -210,6 +205,22 @@ def roller_layout(design: DriveDesign) -> RollerLayout:
                           f"bore ({2 * bore_min:.3f} mm at the minor axis)")
     return RollerLayout(size.designation, g.rollers, size.bore, size.outer_diameter, width, pin, built_c, model_c,
                         angles, float(g.ring_thickness), (z0, z1), r_m, offset, contact, carrier_r, carrier_t)
+
+
+@lru_cache(maxsize=64)
+def _solved(r_m: float, angles: tuple[float, ...], roller: float, offset: float, waves: int, w0: float,
+            scale: float) -> tuple[float, float, RingContact]:
+    """Model and as-built centre radii and the ring's contact solution (cached: every model of a design asks)."""
+    model_c = center_radius_for(r_m, np.asarray(angles), roller, offset, waves, w0)
+    contact = ring_on_rollers(r_m, np.asarray(angles), model_c, roller, offset, waves)
+    # as built: touching the model's shape scaled to the rollers' rear edge (exact for the field the 3D
+    # check applies; within ~0.2 % of the ring solved on rollers of that reach); by the layout's symmetry
+    # the rollers of half a lobe give every distinct radius
+    lobe = 2 * math.pi / waves
+    half = np.unique(np.round(np.abs(np.mod(np.asarray(angles) + lobe / 2, lobe) - lobe / 2), 12))
+    built_c = min(center_radius_touching(r_m, contact.orders, contact.amplitudes * scale, float(a), roller + offset)
+                  for a in half)
+    return model_c, built_c, contact
 
 
 def _check_spacing(angles: tuple[float, ...], center_radius: float, roller: float, clearance: float) -> None:
