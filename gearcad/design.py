@@ -673,6 +673,11 @@ class DriveDesign:
         if not (all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in steps)
                 and len(set(steps)) >= 3 and len(set(steps)) == len(steps)):
             raise DesignError("print.coupon_steps", f"must be at least three distinct finite numbers, got {steps!r}")
+        wg = self.wave_generator
+        if wg.type == "rollers" and wg.deformation != "cosine":
+            raise DesignError(("wave_generator.deformation", "wave_generator.type"),
+                              f"{wg.deformation!r} shapes the ball-bearing type's cam; rollers give the flexspline "
+                              "the roller model's shape (leave wave_generator.deformation unset)")
         if self.cutter_teeth >= self.z_c - 4:
             raise DesignError("cutter.teeth",
                               f"the cutter needs clearly fewer teeth than the rigid spline ({self.z_c})")

@@ -90,6 +90,12 @@ def test_impossible_layouts_name_the_key(kw, keys):
     assert keys <= set(err.value.keys)
 
 
+def test_rollers_take_no_cam_shape():
+    with pytest.raises(DesignError) as err:
+        rollers(deformation="elliptical")
+    assert set(err.value.keys) == {"wave_generator.deformation", "wave_generator.type"}
+
+
 def test_lifted_roller_message():
     with pytest.raises(DesignError, match="do not reach the bore"):
         roller_layout(rollers(roller_bearing="623", rollers=6, roller_spacing=20.0))
