@@ -33,6 +33,8 @@ from typing import Any
 import numpy as np
 from build123d import Axis
 
+from gearcad.cad.assembly import assembly
+from gearcad.cad.export import StepOptions, write_step
 from gearcad.cad.part import DrivePart
 from gearcad.cad.sectors import split_toothed_faces
 from gearcad.cad.sketch import Curve2D, approximate_points, dense_polyline_distance, loop_splines
@@ -164,8 +166,6 @@ def deformed_rim(design, flexspline: DrivePart, omega: float = 0.0, field=None) 
 
 def deformed_assembly(rim: DrivePart, rigid_spline: DrivePart, wave_generator: DrivePart, omega: float):
     """The deformed rim, the rigid spline and the wave generator turned by ``omega``: one labelled compound."""
-    from gearcad.cad.assembly import assembly
-
     wg = replace(wave_generator, shape=wave_generator.shape.rotate(Axis.Z, math.degrees(omega)), loops={},
                  info=dict(wave_generator.info), ruled_sections=[])
     return assembly([rim, rigid_spline, wg], label="harmonic_drive_deformed")
@@ -183,8 +183,6 @@ def write_deformed(ps, parts, folder: Path | OutputLayout, omega: float = 0.0) -
     Returns:
         The rim's ``info`` plus file paths and sizes (for report.json).
     """
-    from gearcad.cad.export import StepOptions, write_step
-
     rim = deformed_rim(ps.design, parts.flexspline, omega)
     if not rim.info["valid"]:
         raise GeometryError("deformed rim: the B-rep is not valid")

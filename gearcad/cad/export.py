@@ -62,6 +62,7 @@ from OCP.TopLoc import TopLoc_Location
 from OCP.TopoDS import TopoDS_Compound, TopoDS_Face
 from OCP.XSControl import XSControl_WorkSession
 
+from gearcad.cad.assembly import assembly
 from gearcad.cad.part import DrivePart
 from gearcad.cad.sketch import Arc2D, Curve2D, Line2D
 from gearcad.cad.solids import sub_shapes
@@ -358,8 +359,6 @@ def export_drive(parts: list[DrivePart], folder: Path | OutputLayout, linear: fl
     the same bytes either way (each STEP is written whole to ``*.part`` and
     renamed).
     """
-    from gearcad.cad.assembly import assembly
-
     layout = OutputLayout.of(folder)
     layout.step_dir.mkdir(parents=True, exist_ok=True)
     # two balanced groups: the assembly (all four B-reps) | the four part files
@@ -431,7 +430,7 @@ def write_stl(shape: Shape, path: Path, linear: float, angular_rad: float) -> in
 
 def write_3mf(path: Path, vertices: np.ndarray, triangles: np.ndarray, name: str) -> None:
     """A 3MF file (mm) of one mesh object, with UUIDs derived from ``name`` (reproducible)."""
-    import lib3mf
+    import lib3mf  # heavy optional writer (its shared library), loaded only when a 3MF file is written
 
     path.parent.mkdir(parents=True, exist_ok=True)
     wrapper = lib3mf.get_wrapper()
@@ -473,7 +472,7 @@ def _dxf_entity(msp, c: Curve2D, layer: str) -> str:
 
 def write_dxf(part: DrivePart, path: Path) -> dict[str, int]:
     """DXF of the part's section loops (layer OUTLINE: toothed/outer loops; others by label); entity counts."""
-    import ezdxf
+    import ezdxf  # heavy optional writer, loaded only when a DXF file is written
 
     path.parent.mkdir(parents=True, exist_ok=True)
     # ezdxf stamps creation/write times and random GUIDs unless told to write fixed metadata
@@ -486,7 +485,7 @@ def write_dxf(part: DrivePart, path: Path) -> dict[str, int]:
 
 
 def _write_dxf(part: DrivePart, path: Path) -> dict[str, int]:
-    import ezdxf
+    import ezdxf  # (see write_dxf)
 
     doc = ezdxf.new("R2000", setup=False)
     doc.units = ezdxf.units.MM

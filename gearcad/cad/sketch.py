@@ -39,6 +39,7 @@ from OCP.gp import gp_Ax1, gp_Ax2, gp_Circ, gp_Dir, gp_Pln, gp_Pnt, gp_Trsf
 from OCP.TColgp import TColgp_Array1OfPnt
 from OCP.TColStd import TColStd_Array1OfInteger, TColStd_Array1OfReal
 from OCP.TopoDS import TopoDS, TopoDS_Edge
+from scipy.spatial import cKDTree
 
 from gearcad.errors import DesignError, GeometryError
 from gearcad.geometry.curves import (
@@ -280,8 +281,6 @@ def curve_deviation(curve: Curve2D, reference: np.ndarray) -> float:
 
 def dense_polyline_distance(query: np.ndarray, polyline: np.ndarray) -> np.ndarray:
     """Distance of each query point to an ordered polyline, through its nearest vertices (fast, exact per edge)."""
-    from scipy.spatial import cKDTree
-
     _, idx = cKDTree(polyline).query(query, k=min(3, len(polyline)))
     idx = np.atleast_2d(idx.T).T
     best = np.full(len(query), np.inf)

@@ -6,6 +6,7 @@ import math
 from pathlib import Path
 from typing import Any
 
+import ezdxf
 import numpy as np
 
 from gearcad.cad.part import DrivePart
@@ -43,8 +44,6 @@ def _entity_length(e) -> float:
 
 def check_dxf(path: Path, counts: dict[str, int], length: float) -> dict[str, Any]:
     """Re-read a DXF file: same entity counts, millimetres, same total length (rel 1e-6)."""
-    import ezdxf
-
     doc = ezdxf.readfile(str(path))
     got: dict[str, int] = {}
     total = 0.0

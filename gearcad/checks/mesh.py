@@ -14,19 +14,23 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import trimesh
+from OCP.BRep import BRep_Tool
+from OCP.TopAbs import TopAbs_FACE, TopAbs_REVERSED, TopAbs_SOLID
+from OCP.TopLoc import TopLoc_Location
+from trimesh.intersections import mesh_plane
 
 from gearcad.cad.part import DrivePart
 from gearcad.cad.sketch import dense_polyline_distance
 from gearcad.checks import CheckError, require
 from gearcad.checks.limits import MESH_REL_VOLUME
 from gearcad.geometry.curves import polar_angle, rotate
+from gearcad.occ import sub_shapes
 
 __all__ = ["check_mesh", "count_teeth", "load_mesh", "read_3mf", "section_check", "section_points", "toothed_points"]
 
 
 def load_mesh(path: Path):
-    import trimesh
-
     return trimesh.load(str(path), force="mesh")
 
 
@@ -85,8 +89,6 @@ def check_mesh(name: str, mesh, brep_volume: float, per_solid: bool = False) -> 
 
 def section_points(mesh, z: float) -> np.ndarray:
     """End points (n, 2) of the segments where the plane z = const cuts the mesh."""
-    from trimesh.intersections import mesh_plane
-
     seg = mesh_plane(mesh, plane_normal=[0.0, 0.0, 1.0], plane_origin=[0.0, 0.0, z])
     require(len(seg) > 0, f"no section at z = {z}")
     return np.unique(np.round(seg.reshape(-1, 3)[:, :2], 12), axis=0)
@@ -131,13 +133,6 @@ def section_check(part: DrivePart, mesh, tolerance: float) -> dict[str, Any]:
 
 def solid_meshes(shape) -> list:
     """One trimesh per solid of ``shape`` from its current B-rep triangulation (touching solids stay apart)."""
-    import trimesh
-    from OCP.BRep import BRep_Tool
-    from OCP.TopAbs import TopAbs_FACE, TopAbs_REVERSED, TopAbs_SOLID
-    from OCP.TopLoc import TopLoc_Location
-
-    from gearcad.cad.solids import sub_shapes
-
     out = []
     for solid in sub_shapes(shape.wrapped, TopAbs_SOLID):
         verts, tris, base = [], [], 0
