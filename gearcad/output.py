@@ -15,6 +15,7 @@ between the two renames of the final swap -- puts the previous output back.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import re
@@ -29,9 +30,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from gearcad.errors import DesignError
 
-__all__ = ["OutputLayout", "folder_is_replaceable", "staged_output", "sweep_stale", "write_json"]
+__all__ = ["VOLATILE_REPORT_KEYS", "OutputLayout", "digest_differences", "file_digests", "folder_is_replaceable",
+           "staged_output", "sweep_stale", "write_json"]
 
 HANDLED_SIGNALS = (signal.SIGTERM, signal.SIGINT)
 
@@ -106,14 +110,40 @@ class OutputLayout:
         return sorted(self.relative(p) for p in self.root.rglob("*") if p.is_file())
 
 
+# report.json's sections that change between two runs of the same inputs (wall times); every other byte of every
+# file of an output folder is the same on every run
+VOLATILE_REPORT_KEYS = ("timings",)
+
+
+def file_digests(folder: Path) -> dict[str, str]:
+    """SHA-256 of every file of an output folder by relative path (report.json without :data:`VOLATILE_REPORT_KEYS`).
+
+    Two runs of the same inputs give the same digests; a changed byte anywhere else changes its file's.
+    """
+    layout = OutputLayout(Path(folder))
+    out = {}
+    for name in layout.files():
+        data = (layout.root / name).read_bytes()
+        if name == layout.relative(layout.report_json):
+            report = json.loads(data)
+            data = json.dumps({k: v for k, v in report.items() if k not in VOLATILE_REPORT_KEYS}, indent=2).encode()
+        out[name] = hashlib.sha256(data).hexdigest()
+    return out
+
+
+def digest_differences(want: dict[str, str], got: dict[str, str]) -> list[str]:
+    """The files of two :func:`file_digests` whose digest differs, that are missing, or that are new (sorted)."""
+    return ([f"changed: {f}" for f in sorted(set(want) & set(got)) if want[f] != got[f]]
+            + [f"missing: {f}" for f in sorted(set(want) - set(got))]
+            + [f"new: {f}" for f in sorted(set(got) - set(want))])
+
+
 def write_json(path: Path, data: Any) -> None:
     """Deterministic JSON (sorted keys would scramble the documented order, so insertion order is kept)."""
     path.write_text(json.dumps(data, indent=2, allow_nan=True, default=_jsonable) + "\n", encoding="utf-8")
 
 
 def _jsonable(obj: Any) -> Any:
-    import numpy as np
-
     if isinstance(obj, np.generic):
         return obj.item()
     if isinstance(obj, np.ndarray):
