@@ -46,7 +46,7 @@ if TYPE_CHECKING:  # pragma: no cover - the CAD stack is imported by the CAD sta
     from gearcad.cad import DriveParts
     from gearcad.checks.step import Reimport
 
-__all__ = ["BUILD_STAGES", "PROFILE_STAGES", "BuildContext", "PartChecks", "Stage", "StageEvent",
+__all__ = ["BUILD_STAGES", "PROFILE_STAGES", "Beside", "BuildContext", "Join", "PartChecks", "Stage", "StageEvent",
            "StepExpectation", "build_report", "run_build", "run_profiles", "run_stages", "verify_folder"]
 
 
@@ -222,6 +222,59 @@ class Forked:
         if not ok:
             raise value
         return value
+
+
+@dataclass
+class Beside:
+    """Stages run in a forked child beside the stages after this one; :class:`Join` takes their results back.
+
+    The child inherits the context (nothing is serialised on the way in); it hands back the context
+    ``fields`` the stages set and their timings. For stages that write files and set plain report data,
+    not for those whose objects later stages use.
+    """
+
+    key: str
+    stages: tuple[Stage, ...]
+    fields: tuple[str, ...]
+    name: str = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.name = f"{self.key}: start"
+
+    def run(self, ctx: BuildContext) -> None:
+        ctx.background[self.key] = Forked.start(partial(self._child, ctx))
+
+    def _child(self, ctx: BuildContext) -> dict[str, Any]:
+        ctx.progress = _silent
+        ctx.timings = {}
+        run_stages(ctx, self.stages)
+        return {"fields": {f: getattr(ctx, f) for f in self.fields}, "timings": ctx.timings}
+
+
+@dataclass
+class Join:
+    """Waits for the child of :class:`Beside` ``key`` (or runs its stages here) and takes its results."""
+
+    beside: Beside
+    name: str = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.name = self.beside.key
+
+    def run(self, ctx: BuildContext) -> None:
+        job = ctx.background.pop(self.beside.key, None)
+        if job is None:
+            run_stages(ctx, self.beside.stages)
+            return
+        out = job.result()
+        for f, value in out["fields"].items():
+            setattr(ctx, f, value)
+        ctx.timings.update(out["timings"])
+        ctx.timings[f"{self.beside.key}: in the child"] = round(job.seconds, 4)
+
+
+def _silent(event: StageEvent) -> None:
+    """No progress from a child: the parent's display owns the terminal."""
 
 
 def run_stages(ctx: BuildContext, stages: Sequence[Stage]) -> None:
@@ -585,12 +638,14 @@ class CheckStep:
 
 
 PROFILE_STAGES: list[Stage] = [ProfileChain(), RootCurvatureCheck(), ProfileFiles(), Plots()]
+# The 2D report (plots, meshing analysis, rating and their plots) needs only the profiles and gives only report
+# data: a forked child writes it while this process builds and exports the solids.
+REPORT_2D = Beside("2d report", (Plots(), MeshingAnalysis(), Rating()), ("meshing", "rating"))
 # Order: the checks that need no written file (3D interference) and the STEP re-import start in other
 # processes as early as they can, so that they run on the second core beside the exports and file checks.
 BUILD_STAGES: list[Stage] = [
-    *PROFILE_STAGES,
-    MeshingAnalysis(),
-    Rating(),
+    *[s for s in PROFILE_STAGES if not isinstance(s, Plots)],
+    REPORT_2D,
     PrinterChecksStage(),
     CouponsStage(),
     Solids(),
@@ -608,6 +663,7 @@ BUILD_STAGES: list[Stage] = [
     ExportGlb(),
     CheckGlb(),
     CheckStep(),
+    Join(REPORT_2D),
 ]
 
 
