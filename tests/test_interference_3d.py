@@ -329,3 +329,20 @@ def _volume(part) -> float:
     from gearcad.cad.solids import volume
 
     return volume(part.shape)
+
+
+def test_as_built_is_implied_without_printed_overlap_and_measured_with_it(default_drive):
+    """Printed parts: no overlap as printed implies none as built (no second sweep); an overlap as printed is
+    measured again on the drawn outlines (control: a 0.05 mm over-size on the default m 0.5 drive overlaps as
+    printed, the drawing does not)."""
+    d, _, parts = default_drive
+    printed = dataclasses.replace(d, flexspline=dataclasses.replace(d.flexspline, print_clearance=1e-6),
+                                  rigid=dataclasses.replace(d.rigid, print_clearance=1e-6))
+    tiny = dataclasses.replace(printed, print=dataclasses.replace(printed.print, oversize=1e-6))
+    r = interference_3d(tiny, parts, angles_deg=[0.0], min_gap=False)
+    assert r["as_built"]["implied"] and r["as_built"]["interference"] == r["interference"] == [False]
+    fat = dataclasses.replace(printed, print=dataclasses.replace(printed.print, oversize=0.05))
+    r = interference_3d(fat, parts, angles_deg=[0.0], min_gap=False)
+    assert r["interference"] == [True] and r["print_oversize_mm"] == {"flexspline": 0.05, "rigid_spline": 0.05}
+    assert r["as_built"]["implied"] is None and r["as_built"]["interference"] == [False]
+    assert r["as_built"]["max_depth_um"][0] < r["max_depth_um"][0]

@@ -60,7 +60,9 @@ the axial slices.
   would find no contact where the printed drive meshes, so the verdicts are
   taken on the **as-printed** outlines (each such part's toothed surface grown
   by the over-size, mitre offset; the bore is not printed-compensated), and
-  interference is also checked on the outlines as built (``as_built``).
+  interference is also checked on the outlines as built (``as_built``): implied
+  when there is none as printed (the parts as built lie inside the printed ones),
+  measured by a second sweep otherwise.
 
 Units: mm, mm^3 inside; ``_um`` and ``_deg`` keys in micrometres and degrees.
 """
@@ -681,10 +683,7 @@ def interference_3d(design, parts, angles_deg: list[float] | None = None, settin
     M = meshes or build_meshes(design, parts, settings, field, grow if printed else None)
     res = _sweep(design, parts, field, M, angles_deg, settings, ps, rigid_shift, min_gap, cup, rim_meshes)
     if printed:
-        built = _sweep(design, parts, field, build_meshes(design, parts, settings, field), angles_deg, settings,
-                       None, rigid_shift, False, cup)
-        res["as_built"] = {k: built[k] for k in ("max_depth_um", "interference", "worst", "wave_generator_max_depth_um",
-                                                 "wave_generator_interference", "wave_generator_worst")}
+        res["as_built"] = _as_built(design, parts, field, res, angles_deg, settings, rigid_shift, cup)
     res["print_oversize_mm"] = grow if printed else None
     res.update({
         "angles_relative_to": "rigid spline (fixed); the flexspline has turned by the output rotation",
@@ -713,6 +712,28 @@ def interference_3d(design, parts, angles_deg: list[float] | None = None, settin
         "rigid_shift_mm": [float(x) for x in rigid_shift],
     })
     return res
+
+
+_AS_BUILT_KEYS = ("max_depth_um", "interference", "worst", "wave_generator_max_depth_um",
+                  "wave_generator_interference", "wave_generator_worst")
+
+
+def _as_built(design, parts, field: DisplacementField, printed: dict[str, Any], angles_deg: list[float],
+              settings: MeshSettings, rigid_shift: tuple[float, float, float], cup: CupSections) -> dict[str, Any]:
+    """Interference of the outlines as built (before the print over-size), given the as-printed sweep.
+
+    Each part as built lies inside itself as printed (the over-size only adds material; the bore is not moved),
+    so an overlap as built is part of an overlap as printed: with none as printed there is none as built, and its
+    depths are at most the printed ones (``implied``). Only an as-printed interference needs the second sweep,
+    which says whether the drawing or the print over-size causes it.
+    """
+    if not any(printed["interference"]) and not any(printed["wave_generator_interference"]):
+        return {k: list(printed[k]) for k in _AS_BUILT_KEYS} | {
+            "implied": "no overlap as printed, so none as built (each part as built lies inside itself as printed); "
+                       "depths: at most the as-printed ones"}
+    built = _sweep(design, parts, field, build_meshes(design, parts, settings, field), angles_deg, settings,
+                   None, rigid_shift, False, cup)
+    return {k: built[k] for k in _AS_BUILT_KEYS} | {"implied": None}
 
 
 def _key(mate: str, key: str) -> str:
