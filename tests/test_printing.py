@@ -19,8 +19,10 @@ import trimesh
 from gearcad.config import config_reference, design_from_dict, read_toml, template_path
 from gearcad.design import DriveDesign
 from gearcad.errors import CheckError, DesignError
+from gearcad.geometry.ball_bearing import ball_bearing_layout
 from gearcad.geometry.chain import compute_profiles
 from gearcad.geometry.curves import LineSegment, Profile, offset_profile, rotate
+from gearcad.printing.bom import BOM_COLUMNS, bill_of_materials, write_bom
 from gearcad.printing.checks import built_rigid, land_widths, printer_checks
 from gearcad.printing.coupons import HEIGHT, coupon_pairs, mesh_gap, write_coupons
 from gearcad.printing.hardware import THREADS, choose_screw, iso4762_length
@@ -296,3 +298,30 @@ def test_prusaslicer_slices_a_coupon_pair_and_rejects_a_corrupted_stl(printable_
     with pytest.raises(CheckError, match="manifold = no"):
         slice_stl(slicer, bad, tmp_path / "bad.gcode", [])
     assert not (tmp_path / "bad.gcode").exists()
+
+
+def test_bill_of_materials_rows(tmp_path):
+    """Parts with volume and mass at their density, the balls of the ball layout, the screws; rollers: bearings."""
+    d = printable()
+    rows = bill_of_materials(d, {"flexspline": 60_000.0, "rigid_spline": 140_000.0, "wave_generator": 150_000.0},
+                             bought_mm3=10_000.0)
+    by = {r.item: r for r in rows}
+    assert [r.item for r in rows[:3]] == ["flexspline", "rigid_spline", "wave_generator"]
+    assert by["flexspline"].volume_cm3 == 60.0 and by["flexspline"].mass_g == pytest.approx(60.0 * 1.27)
+    assert "printed" in by["flexspline"].description and by["wave_generator"].volume_cm3 == 140.0
+    balls = ball_bearing_layout(d)
+    assert by["balls"].quantity == balls.ball_count and "6 mm airsoft BB" in by["balls"].description
+    assert by["flexspline screws"].quantity == 8 and by["flexspline screws"].description.endswith("M3 x 12")
+    assert by["rigid screws"].standard == "ISO 4762" and by["rigid screws"].quantity == 12
+    path = tmp_path / "bom.csv"
+    write_bom(path, rows)
+    lines = path.read_text(encoding="utf-8").splitlines()
+    assert lines[0] == ",".join(BOM_COLUMNS) and len(lines) == len(rows) + 1
+    steel = DriveDesign()  # machined, steel
+    rows = bill_of_materials(steel, {"flexspline": 1000.0, "rigid_spline": 1000.0, "wave_generator": 1000.0})
+    assert "machined" in rows[0].description and rows[0].mass_g == pytest.approx(7.85)
+    rollers = design_from_dict({"wave_generator": {"type": "rollers"}})
+    by = {r.item: r for r in bill_of_materials(rollers, {"flexspline": 1.0, "rigid_spline": 1.0,
+                                                          "wave_generator": 1.0})}
+    assert by["roller bearings"].quantity == 4 and "608" in by["roller bearings"].description
+    assert "balls" not in by

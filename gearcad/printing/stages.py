@@ -45,14 +45,23 @@ class CouponsStage:
             ctx.coupons = write_coupons(ps.design, ps.flexspline, built_rigid(ps), ctx.layout.root / COUPON_FOLDER)
 
 
+def _bought(label: str) -> bool:
+    """A solid of the wave generator that is bought, not made: a ball or a bearing ring of a roller."""
+    return label.startswith("ball") or (label.startswith("roller_") and label.endswith("_ring"))
+
+
 class BomStage:
     """``bom.csv`` from the built parts' volumes and the screws of their holes (:mod:`gearcad.printing.bom`)."""
 
     name = "bill of materials"
 
     def run(self, ctx: BuildContext) -> None:
+        from gearcad.cad.solids import volume  # the CAD stack: this stage runs in `gearcad build` only
+
         volumes = {name: r.volume_mm3 for name, r in ctx.part_checks.items()}
-        ctx.bom = bill_of_materials(ctx.design, volumes)
+        wg = ctx.require_parts().wave_generator.shape
+        bought = sum(volume(c) for c in getattr(wg, "children", ()) if _bought(str(getattr(c, "label", ""))))
+        ctx.bom = bill_of_materials(ctx.design, volumes, bought)
         write_bom(ctx.layout.root / BOM_FILE, ctx.bom)
 
 
