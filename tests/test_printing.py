@@ -57,7 +57,7 @@ def test_printable_template_passes_every_printer_check(printable_profiles):
     assert not failed, failed
     names = {c.check for c in rep.checks}
     assert {"module", "flexspline cup wall", "flexspline tip land", "rigid spline tooth-space bottom",
-            "flexspline bolt holes", "rigid bolt holes", "flexspline cyclic bending strain"} <= names
+            "flexspline bolt holes", "rigid spline bolt holes", "flexspline cyclic bending strain"} <= names
     assert rep.findings == []
 
 
@@ -137,7 +137,7 @@ def test_bolt_holes_too_small_for_their_thread_are_flagged():
     assert "flexspline.bolt_hole_diameter = 4.2 mm is too small (prints about 4.00 mm" in msg
     assert "draw it at least 4.5 mm" in msg
     failed, _ = _failed(printable(**{"rigid.bolt_hole_diameter": 2.3}))
-    assert "no ISO metric screw fits rigid.bolt_hole_diameter = 2.3 mm" in failed["rigid bolt holes"].message
+    assert "no ISO metric screw fits rigid.bolt_hole_diameter = 2.3 mm" in failed["rigid spline bolt holes"].message
     assert not _failed(printable(**{"flexspline.bolt_thread": "M3"}))[0]
 
 
@@ -312,7 +312,7 @@ def test_bill_of_materials_rows(tmp_path):
     balls = ball_bearing_layout(d)
     assert by["balls"].quantity == balls.ball_count and "6 mm airsoft BB" in by["balls"].description
     assert by["flexspline screws"].quantity == 8 and by["flexspline screws"].description.endswith("M3 x 12")
-    assert by["rigid screws"].standard == "ISO 4762" and by["rigid screws"].quantity == 12
+    assert by["rigid spline screws"].standard == "ISO 4762" and by["rigid spline screws"].quantity == 12
     path = tmp_path / "bom.csv"
     write_bom(path, rows)
     lines = path.read_text(encoding="utf-8").splitlines()

@@ -102,7 +102,7 @@ def bill_of_materials(design: DriveDesign, volumes_mm3: dict[str, float], bought
     ]
     rows += _wave_generator_rows(design)
     for s in screws(design):
-        part = s.key.split(".")[0]
+        part = s.part
         if s.thread is None or s.length is None:
             rows.append(BomRow(f"{part} screws", s.count, f"no ISO screw fits the {s.hole:g} mm holes", "", "", None,
                                None, s.problem or ""))
@@ -110,7 +110,7 @@ def bill_of_materials(design: DriveDesign, volumes_mm3: dict[str, float], bought
         rows.append(BomRow(
             f"{part} screws", s.count, f"socket head cap screw {s.thread.name} x {s.length}", "ISO 4762",
             "steel 8.8 (A2-70 stainless where wet)", None, None,
-            f"{s.hole:g} mm holes through {s.grip:g} mm of the {part.replace('_', ' ')} plus "
+            f"{s.hole:g} mm holes through {s.grip:g} mm of the {part} plus "
             f"{1.5 * s.thread.diameter:g} mm (1.5 d) of thread in the part it is fastened to (a tapped hole or a "
             "heat-set insert)"))
     return rows

@@ -207,7 +207,7 @@ def printer_checks(design: DriveDesign, flexspline: Profile, rigid: Profile) -> 
                                 (*root_keys, "print.nozzle_diameter"), f"print.nozzle_diameter {nozzle:g}"))
     chosen = screws(design)
     for s in chosen:
-        part = s.key.split(".")[0]
+        part = s.part
         ok = s.problem is None
         checks.append(PrintCheck(f"{part} bolt holes", s.hole_as_made,
                                  s.thread.hole_fine if s.thread else float("nan"), "mm", (s.key, s.hole_key), ok,

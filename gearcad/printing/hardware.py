@@ -94,6 +94,11 @@ class ScrewChoice:
     problem: str | None
 
     @property
+    def part(self) -> str:
+        """The part whose holes these are, in words (``flexspline``, ``rigid spline``)."""
+        return {"rigid": "rigid spline"}.get(self.key.split(".")[0], self.key.split(".")[0])
+
+    @property
     def designation(self) -> str:
         """``ISO 4762 M4 x 16`` (or an empty string without a thread)."""
         return f"ISO 4762 {self.thread.name} x {self.length}" if self.thread and self.length else ""
