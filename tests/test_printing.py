@@ -26,7 +26,7 @@ from gearcad.printing.bom import BOM_COLUMNS, bill_of_materials, write_bom
 from gearcad.printing.checks import built_rigid, land_widths, printer_checks
 from gearcad.printing.coupons import HEIGHT, coupon_pairs, mesh_gap, write_coupons
 from gearcad.printing.hardware import THREADS, choose_screw, iso4762_length
-from gearcad.printing.slicer import find_slicer, parse_gcode_estimates, slice_stl
+from gearcad.printing.slicer import find_slicer, parse_gcode_estimates, slice_stl, slicer_version
 from tests.test_cli import run
 
 PRINTABLE = read_toml(template_path("printable"))
@@ -282,7 +282,7 @@ def test_prusaslicer_slices_a_coupon_pair_and_rejects_a_corrupted_stl(printable_
     d, ps = printable_profiles.design, printable_profiles
     rep = write_coupons(d, ps.flexspline, built_rigid(ps), tmp_path)
     slicer = find_slicer()
-    assert slicer is not None
+    assert slicer is not None and slicer_version(slicer).startswith("PrusaSlicer-")  # not its log lines
     for part in ("flexspline", "rigid_spline"):
         stl = tmp_path / rep["steps"][1][part]["file"]
         done = slice_stl(slicer, stl, tmp_path / f"{part}.gcode", ["--nozzle-diameter", "0.4", "--layer-height", "0.2"])

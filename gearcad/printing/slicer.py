@@ -31,7 +31,7 @@ from gearcad.output import write_json
 from gearcad.report.html import write_html
 
 __all__ = ["REPAIR_KEYS", "SlicedFile", "find_slicer", "mesh_info", "parse_gcode_estimates", "slice_folder",
-           "slice_stl"]
+           "slice_stl", "slicer_version"]
 
 SLICER = "prusa-slicer"
 # --info lines that say PrusaSlicer found (and repaired) something wrong with the mesh
@@ -68,6 +68,12 @@ class SlicedFile:
 
 def _run(args: list[str]) -> subprocess.CompletedProcess:
     return subprocess.run(args, capture_output=True, encoding="utf-8", errors="replace", check=False)
+
+
+def slicer_version(slicer: str) -> str:
+    """``PrusaSlicer-2.5.0+...`` from ``--help`` (its log lines, which start with a timestamp, skipped)."""
+    lines = [ln.strip() for ln in _run([slicer, "--help"]).stdout.splitlines() if ln.startswith("PrusaSlicer")]
+    return lines[0] if lines else SLICER
 
 
 def mesh_info(slicer: str, stl: Path) -> dict[str, str]:
@@ -167,8 +173,7 @@ def slice_folder(folder: Path, jobs: int = 2, coupons_only: bool = False) -> dic
 
     with ThreadPoolExecutor(max(1, jobs)) as pool:
         done = list(pool.map(one, stls))
-    version = _run([slicer, "--help"]).stdout.splitlines()[:1]
-    section = {"slicer": (version[0].strip() if version else SLICER),
+    section = {"slicer": slicer_version(slicer),
                "options": _options(inputs, 0.0)[:-2] + ["--filament-density", "(the part's material)"],
                "files": {str(s.stl.relative_to(folder)): s.report() for s in done}}
     printing["slicing"] = section
