@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import csv
 import json
 import re
+import shutil
 
 import pytest
 
@@ -72,7 +74,44 @@ def test_template_builds_and_passes_its_own_verdicts(name, tmp_path):
         assert rep["inputs"]["flexspline"]["print_clearance"] > 0
         assert inter["print_oversize_mm"] == {"flexspline": 0.1, "rigid_spline": 0.1}
         assert not any(inter["as_built"]["interference"])
+        _check_printed_build(out, rep)
     # (`gearcad check` re-verification of a build folder is tested in test_cad_build.py)
+
+
+def _check_printed_build(out, rep):
+    """The printable build's printing outputs: printer checks, coupons, bill of materials, and PrusaSlicer slicing
+    every printed part and coupon with no mesh repair (tests/test_printing.py holds the checks' oracles)."""
+    printing = rep["printing"]
+    assert printing["checks"] and all(c["passed"] for c in printing["checks"])
+    assert [a["part"] for a in printing["advice"]] == ["flexspline", "rigid_spline", "wave_generator"]
+    coupons = printing["coupons"]
+    assert len(coupons["steps"]) >= 3
+    for step in coupons["steps"]:
+        assert (out / coupons["folder"] / step["flexspline"]["file"]).is_file()
+    rows = list(csv.DictReader((out / "bom.csv").open(encoding="utf-8")))
+    assert [r["item"] for r in rows][:3] == ["flexspline", "rigid_spline", "wave_generator"]
+    for r in rows[:3]:  # printed parts: the solid's volume (the wave generator's without its balls), PETG's mass
+        built = rep["parts"][r["item"]]["volume_mm3"] / 1000
+        assert float(r["volume_cm3"]) == pytest.approx(built, rel=1e-3) if r["item"] != "wave_generator" else (
+            0.5 * built < float(r["volume_cm3"]) <= built * (1 + 1e-3))
+        assert float(r["mass_g"]) == pytest.approx(float(r["volume_cm3"]) * 1.27, rel=1e-3)
+    assert any(r["item"] == "balls" and "6 mm airsoft BB" in r["description"] for r in rows)
+    assert {r["description"] for r in rows if r["standard"] == "ISO 4762"} == {
+        "socket head cap screw M3 x 12", "socket head cap screw M3 x 25"}
+    html = (out / "report.html").read_text(encoding="utf-8")
+    assert "Bill of materials" in html and "Clearance coupons" in html and "How to print each part" in html
+    if shutil.which("prusa-slicer") is None:
+        return
+    r = run("slice", str(out))
+    assert r.returncode == 0, r.stderr[-2000:]
+    rep = json.loads((out / "report.json").read_text(encoding="utf-8"))
+    files = rep["printing"]["slicing"]["files"]
+    assert len(files) == 3 + 2 * len(coupons["steps"])
+    for name, f in files.items():
+        assert f["manifold"] == "yes" and f["gcode_bytes"] > 10_000 and f["filament_g"] > 0, name
+        assert (out / "gcode" / f["gcode"]).is_file() and f"gcode/{f['gcode']}" in rep["files"]
+    assert re.search(r"\d+h", files["stl/flexspline.stl"]["estimated_time"])  # hours for the cup, minutes for coupons
+    assert "Sliced by PrusaSlicer" in (out / "report.html").read_text(encoding="utf-8")
 
 
 @pytest.mark.cad
