@@ -288,11 +288,15 @@ def test_load_sharing_sums_to_torque_and_grows(thin_rim_rated):
 def test_contact_locator_reproduces_the_meshing_backlash(thin_rim_rated):
     rating = thin_rim_rated.rating
     rating.at(50.0)
+    located = 0
     for name, _, _ in rating.sections:
-        idx, cp = rating.contacts(name)
+        idx, cp = rating.contacts(name)  # located in batches as the windup grows: each pair once
+        assert len(np.unique(idx, axis=0)) == len(idx)
         mesh = rating.backlash[name][idx[:, 0], idx[:, 1]]
-        assert len(idx) > 0
-        assert np.abs(cp.gap - mesh).max() < 2e-4 * rating.setup.module
+        located += len(idx)
+        if len(idx):
+            assert np.abs(cp.gap - mesh).max() < 2e-4 * rating.setup.module
+    assert located > 0
 
 
 # --- fatigue and rated torque ------------------------------------------------

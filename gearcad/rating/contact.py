@@ -21,7 +21,7 @@ Units: mm, rad, N, MPa.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -98,6 +98,11 @@ class ContactPoints:
     rigid_label: np.ndarray
     edge: np.ndarray
     corner_distance: np.ndarray
+
+    @classmethod
+    def concatenate(cls, parts: list[ContactPoints]) -> ContactPoints:
+        """The contacts of several batches, in order."""
+        return cls(*(np.concatenate([getattr(p, f.name) for p in parts]) for f in fields(cls)))
 
 
 def locate_contacts(flex: FlankTable, rigid: FlankTable, deformation: Deformation, phase: np.ndarray,

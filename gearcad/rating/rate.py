@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from scipy.optimize import brentq
 
 from gearcad.geometry.curves import Profile
 from gearcad.geometry.kinematics import Deformation
@@ -157,20 +158,25 @@ class DriveRating:
 
     # ------------------------------------------------------------------
     def _ensure_contacts(self, cap: float) -> None:
-        """Locate the contacts of every pair whose backlash is below ``cap`` (mm), once."""
+        """Locate the contacts of every pair whose backlash is below ``cap`` (mm), each pair once."""
         if cap <= self._cap:
             return
         s = self.setup
-        cap = max(cap, 2.0 * self._cap, 0.002 * s.module)
+        cap = max(cap, 1.5 * self._cap, 0.002 * s.module)
         for k, (name, _, scale) in enumerate(self.sections):
             sweep = s.sweeps[name]
-            b = self.backlash[name]
-            idx = np.argwhere(np.isfinite(b) & (b <= cap))
-            phase = sweep.phase[idx[:, 0], idx[:, 1]]
+            b = np.where(np.isfinite(self.backlash[name]), np.maximum(self.backlash[name], 0.0), np.inf)
+            new = np.argwhere((b > self._cap if self._cap > 0 else np.isfinite(b)) & (b <= cap))
+            phase = sweep.phase[new[:, 0], new[:, 1]]
             cp = locate_contacts(self.flex_table, self.rigid_table, s.deformation.scaled(scale),
-                                 phase, sweep.omega[idx[:, 0]], s.z_c, s.rigid_pitch_radius,
+                                 phase, sweep.omega[new[:, 0]], s.z_c, s.rigid_pitch_radius,
                                  self.root.critical_height)
-            self._contacts[name] = (idx, cp)
+            if name in self._contacts:
+                old_idx, old_cp = self._contacts[name]
+                self._contacts[name] = (np.concatenate([old_idx, new]), ContactPoints.concatenate([old_cp, cp]))
+            else:
+                self._contacts[name] = (new, cp)
+            idx = new
             self.pair_k[idx[:, 0], k * s.z_f + idx[:, 1]] = pair_stiffness(
                 self.normal_stiffness, cp.arm, cp.radius, s.rigid_pitch_radius,
                 np.where(self.is_supported(name, phase), np.inf, self.ring_stiffness))
@@ -298,23 +304,28 @@ class DriveRating:
 
     def rated_torque(self, criterion: str | None = None, rel_tol: float = 1e-3) -> float:
         """Largest output torque (N·m) meeting the targets (0 if none): of ``criterion`` ("fatigue" or
-        "contact") alone, or of both (None)."""
+        "contact") alone, or of both (None).
 
-        def ok(torque: float) -> bool:
+        Every margin falls continuously with the torque: the bracket doubles from 1 N·m, then Brent's
+        method finds where the margin crosses 1, to ``rel_tol``; the result itself meets the targets.
+        """
+
+        def excess(torque: float) -> float:
             m = self.margins(self.at(torque))
-            return (min(m.values()) if criterion is None else m[criterion]) >= 1.0
+            value = min(m.values()) if criterion is None else m[criterion]
+            return float(min(value, 1e6)) - 1.0
 
-        if not ok(0.0):
+        if excess(0.0) < 0.0:
             return 0.0
         lo, hi = 0.0, 1.0
-        while ok(hi):
+        while excess(hi) >= 0.0:
             lo, hi = hi, 2.0 * hi
             if hi > 1e9:  # pragma: no cover - would need a material without limits
                 return float("inf")
-        while hi - lo > rel_tol * hi:
-            mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if ok(mid) else (lo, mid)
-        return lo
+        torque = brentq(excess, lo, hi, xtol=1e-9, rtol=rel_tol / 4.0)
+        while excess(torque) < 0.0:  # Brent's last step may sit just beyond the crossing
+            torque *= 1.0 - rel_tol / 4.0
+        return float(torque)
 
     def _edge_report(self, case: LoadCase) -> dict[str, Any]:
         """Loaded pairs touching the rigid tooth's tip corner: not Hertzian, not in the contact criterion."""
