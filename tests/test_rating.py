@@ -14,10 +14,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from gearcad.config import design_from_dict
+from gearcad.config import design_from_dict, load_config, template_path
 from gearcad.design import CutterInputs, DriveDesign, DriveInputs, FlexsplineInputs, LoadInputs, RigidInputs
 from gearcad.errors import DesignError
-from gearcad.geometry.chain import compute_profiles
+from gearcad.geometry.chain import compute_profiles, conjugate_pair
 from gearcad.geometry.curves import ArcSegment, Profile
 from gearcad.geometry.kinematics import CosineDeformation, EllipticalDeformation
 from gearcad.rating.contact import flank_table, hertz_line_contact
@@ -26,7 +26,7 @@ from gearcad.rating.drive import rating_setup
 from gearcad.rating.load_sharing import pair_stiffness, share_load, supported_by_wave_generator
 from gearcad.rating.materials import builtin_materials, equivalent_modulus
 from gearcad.rating.rate import DriveRating
-from gearcad.rating.root import notch_sensitivity, rim_root_factor, root_geometry
+from gearcad.rating.root import dolan_broghamer, notch_sensitivity, rim_root_factor, root_geometry
 from gearcad.report.rating_section import governing_contact, rate
 
 ANGLES = 24  # wave-generator angles of the test sweeps (the build uses the design's 180)
@@ -134,6 +134,18 @@ def test_root_geometry_of_a_ctc_given_tooth():
     f0 = rim_root_factor(compute_profiles(sharp).flexspline, g0, sharp.dimensions.flexspline.rim_thickness,
                          sharp.flexspline_pitch_radius, sharp.rack.pressure_angle)
     assert not f0.in_range and f0.kt > 3.0
+
+
+@pytest.mark.parametrize("template", ["default", "fifty", "printable", "source_hob", "industrial_100"])
+def test_critical_section_on_the_concave_fillet(template):
+    """The ISO 30-degree section sits on the concave root fillet, with a finite fillet radius for Dolan–Broghamer
+    (control: searched over the whole flank it fell on the straight flank near the tip of fifty's tooth,
+    radius inf, K_f = H = 0.18 and no tooth-load root stress)."""
+    d = load_config(template_path(template))[0]
+    g = root_geometry(conjugate_pair(d).flexspline, d.flexspline_pitch_radius + d.shift)
+    assert math.isfinite(g.critical_fillet_radius) and g.critical_fillet_radius > g.min_fillet_radius
+    assert g.root_radius < g.critical_height < d.flexspline_pitch_radius + d.shift
+    assert dolan_broghamer(g.critical_chord, g.critical_fillet_radius, 0.3 * d.module, d.rack.pressure_angle) > 1.0
 
 
 def test_root_factor_follows_the_fillet(default_design):

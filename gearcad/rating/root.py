@@ -125,8 +125,12 @@ def root_geometry(tooth: Profile, pitch_radius: float, samples: int = 801) -> Ro
     radial = p / r[:, None]
     tangent = np.stack([-n[:, 1], n[:, 0]], axis=1)
     incl = np.degrees(np.arccos(np.clip(np.abs(np.sum(tangent * radial, axis=1)), 0.0, 1.0)))
-    flank = (r > r_root + 1e-9) & (r < r_root + 0.8 * h)
-    j = np.nonzero(flank)[0][np.argmin(np.abs(incl[flank] - 30.0))]
+    # on the concave root fillet (ISO's section is a fillet tangent); where the fillet never turns to 30 degrees,
+    # its point nearest to it (its top): a point on the straight flank would have no fillet radius at all
+    fillet_zone = (r > r_root + 1e-9) & (r < r_root + 0.8 * h) & (k < 0.0)
+    if not fillet_zone.any():
+        fillet_zone = (r > r_root + 1e-9) & (r < r_root + 0.8 * h)
+    j = np.nonzero(fillet_zone)[0][np.argmin(np.abs(incl[fillet_zone] - 30.0))]
     chord = float(2.0 * abs(p[j, 0]))
     rho_crit = float(-1.0 / k[j]) if k[j] < 0 else float("inf")
     return RootGeometry(r_root, r_tip, h, float(fillet.radius), float(np.hypot(*fillet.point)), chord, float(r[j]),
