@@ -126,7 +126,7 @@ def test_reimport_reads_what_build123d_reads(tmp_path):
     ours = reimport_all(paths, workers=2)
     for p in paths:
         ref = import_step(p)
-        got = {k: v for k, v in ours[str(p)].items() if k not in ("tree", "entities")}  # the second reader's
+        got = {k: v for k, v in ours[str(p)].items() if k not in ("tree", "entities", "path")}  # the second reader's
         assert got == {"volume_mm3": volume(ref), "solids": count_solids(ref), "valid": is_valid(ref),
                                 "label": ref.label, "children": [c.label for c in ref.children or []]}, p.name
     assert ours[str(tmp_path / "step" / "assembly.step")]["children"] == [p.name for p in parts]

@@ -139,3 +139,39 @@ def test_renamed_moved_truncated_or_dangling_assemblies_fail(drive_parts, tmp_pa
         with pytest.raises(CheckError, match=message):
             _read(paths, names)
             pytest.fail(what)
+
+
+def test_instanced_balls_written_two_ways_pass_and_a_moved_ball_fails(tmp_path):
+    """A wave generator of 36 located copies of one ball: its part file instances the ball (one B-rep, 36 placed
+    occurrences), the assembly writes 36 B-reps whose numbers differ from the instance's by rounding (1e-16).
+    The structure check agrees with OCC's transfer; one ball's copy moved by 1e-3 mm fails, naming that ball."""
+    import copy
+
+    from build123d import Compound, Location, Solid
+
+    from gearcad.cad.export import write_step
+    from gearcad.checks.step import step_summary
+
+    one, balls = Solid.make_sphere(1.5), []
+    for k in range(36):  # copies of one solid at 36 places (they share its B-rep)
+        ball = one.moved(Location((20 * math.cos(k * math.pi / 18), 20 * math.sin(k * math.pi / 18), 3.0)))
+        ball.label = f"ball_{k}"
+        balls.append(ball)
+    hub = Solid.make_cylinder(10, 5)
+    hub.label = "hub"
+    part = Compound(label="wave_generator", children=[hub, *balls])
+    paths = {"wave_generator": tmp_path / "wave_generator.step", "assembly": tmp_path / "assembly.step"}
+    write_step(part, paths["wave_generator"])
+    write_step(Compound(label="harmonic_drive", children=[copy.copy(part)]), paths["assembly"])
+    good = paths["assembly"].read_bytes()
+    assert good.count(b"MANIFOLD_SOLID_BREP") == 37 and paths["wave_generator"].read_bytes().count(
+        b"MANIFOLD_SOLID_BREP") == 2  # the two writings differ: instanced in the part file only
+    ours, occ = _read(paths, ["wave_generator"]), step_summary(str(paths["assembly"]))
+    assert (ours["solids"], ours["children"]) == (occ["solids"], occ["children"]) == (37, ["wave_generator"])
+    assert math.isclose(ours["volume_mm3"], occ["volume_mm3"], rel_tol=1e-9)
+    n = _entity_of(good, "ball_7", b"CARTESIAN_POINT")
+    bad = _edit(good, n, lambda t: re.sub(rb"\(([-\d.E]+),", lambda m: b"(%r," % (float(m.group(1)) + 1e-3), t,
+                                          count=1))
+    paths["assembly"].write_bytes(bad)
+    with pytest.raises(CheckError, match=r"the B-rep of wave_generator/ball_7 "):
+        _read(paths, ["wave_generator"])

@@ -25,8 +25,9 @@ import json
 import math
 import subprocess
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -42,7 +43,7 @@ from OCP.XCAFDoc import XCAFDoc_DocumentTool, XCAFDoc_ShapeTool
 
 from gearcad.checks import require
 from gearcad.checks.limits import STEP_REL_VOLUME
-from gearcad.checks.step_graph import PLACEMENT_TOLERANCE, Product, StepGraph, compare_products
+from gearcad.checks.step_graph import PLACEMENT_TOLERANCE, Product, StepGraph, compare_products, same_solids
 from gearcad.occ import count_solids, is_valid, volume
 
 __all__ = ["Reimport", "assembly_summary", "check_step", "read_step", "reimport_all", "start_reimport",
@@ -92,7 +93,7 @@ def step_summary(path: str, transfer: bool = True) -> dict[str, Any]:
     """
     graph = StepGraph(path)
     tree = graph.products()
-    out: dict[str, Any] = {"entities": len(graph), "tree": tree.to_json()}
+    out: dict[str, Any] = {"path": path, "entities": len(graph), "tree": tree.to_json()}
     if transfer:
         topo, label, children = read_step(path)
         return {"volume_mm3": volume(topo), "solids": count_solids(topo), "valid": is_valid(topo),
@@ -122,17 +123,29 @@ def assembly_summary(path: str, summary: dict[str, Any], parts: dict[str, dict[s
             f"{path}: {summary['entities']} entities, OCC's STEP parser reads {summary['occ_entities']}")
     tree = Product.from_json(summary["tree"])
     volume_mm3, valid, problems = 0.0, True, []
+    graphs: dict[str, StepGraph] = {}
+
+    def graph(file: str) -> StepGraph:  # read again here only where a part's copy differs from its file
+        if file not in graphs:
+            graphs[file] = StepGraph(file)
+        return graphs[file]
+
     for placement, child in tree.children:
         require(child.name in parts, f"{path}: {child.name} has no part file to compare with")
         part = parts[child.name]
         want = (placements or {}).get(child.name, np.eye(4))
         if not np.allclose(placement, want, rtol=0, atol=PLACEMENT_TOLERANCE):
             problems.append(f"{path}: {child.name} is not at its place in the assembly")
-        problems += compare_products(path, child, Product.from_json(part["tree"]), child.name)
+        problems += compare_products(path, child, Product.from_json(part["tree"]), child.name,
+                                     near=partial(_same_solids, graph, path, part["path"]))
         volume_mm3 += part["volume_mm3"]
         valid = valid and part["valid"]
     require(not problems, "; ".join(problems))
     return {**summary, "volume_mm3": volume_mm3, "solids": tree.solid_count(), "valid": valid}
+
+
+def _same_solids(graph: Callable[[str], StepGraph], path: str, part_path: str, got: Product, want: Product) -> bool:
+    return same_solids(got, graph(path), want, graph(part_path))
 
 
 @dataclass

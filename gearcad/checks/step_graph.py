@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import hashlib
 import re
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -31,7 +32,7 @@ import numpy as np
 
 from gearcad.checks import CheckError, require
 
-__all__ = ["PLACEMENT_TOLERANCE", "Product", "StepGraph", "compare_products"]
+__all__ = ["PLACEMENT_TOLERANCE", "SHAPE_TOLERANCE", "Product", "StepGraph", "compare_products", "same_solids"]
 
 _ENTITY = re.compile(r"#(\d+)\s*=\s*(.*?)\s*;\s*(?=#\d+\s*=|\Z)", re.S)
 _REF = re.compile(r"#(\d+)")
@@ -40,15 +41,23 @@ _BLANKS = re.compile(r"'(?:[^']|'')*'|\s+")
 _SOLIDS = ("MANIFOLD_SOLID_BREP", "BREP_WITH_VOIDS")
 _FORMATIONS = ("PRODUCT_DEFINITION_FORMATION", "PRODUCT_DEFINITION_FORMATION_WITH_SPECIFIED_SOURCE")  # AP203
 PLACEMENT_TOLERANCE = 1e-9  # mm and direction cosines: a written placement is exact to the digits OCC writes
+SHAPE_TOLERANCE = 1e-9  # mm (and parameters): rounding of one solid written twice, far below any feature
+_NUMBER = re.compile(r"(?<![\w.#'])[-+]?(?:\d+\.\d*|\.\d+|\d+)(?:E[-+]?\d+)?(?![\w'])")
 
 
 @dataclass(frozen=True)
 class Product:
-    """One product of a STEP file: its name, its solids' digests and its placed children."""
+    """One product of a STEP file: its name, its solids' digests and its placed children.
+
+    ``occurrence`` is the name it is used under in its parent (the product's own name at the root): instances
+    of one product (balls, rollers) share the product and differ by occurrence name and placement.
+    """
 
     name: str
     solids: tuple[str, ...]  # sorted hex digests of its own solids (with their representation context)
     children: tuple[tuple[np.ndarray, Product], ...]  # (4x4 placement in this product, child)
+    occurrence: str = ""
+    solid_ids: tuple[tuple[int, int], ...] = ()  # (solid, its context) entity numbers, in the order of ``solids``
 
     def solid_count(self) -> int:
         return len(self.solids) + sum(child.solid_count() for _, child in self.children)
@@ -58,13 +67,15 @@ class Product:
 
     def to_json(self) -> dict[str, Any]:
         """Plain data (what a worker process prints)."""
-        return {"name": self.name, "solids": list(self.solids),
+        return {"name": self.name, "occurrence": self.occurrence, "solids": list(self.solids),
+                "solid_ids": [list(ids) for ids in self.solid_ids],
                 "children": [[placement.tolist(), child.to_json()] for placement, child in self.children]}
 
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> Product:
         return cls(data["name"], tuple(data["solids"]),
-                   tuple((np.array(p, dtype=float), cls.from_json(c)) for p, c in data["children"]))
+                   tuple((np.array(p, dtype=float), cls.from_json(c)) for p, c in data["children"]), data["occurrence"],
+                   tuple((int(a), int(b)) for a, b in data["solid_ids"]))
 
 
 def _normal(text: str) -> str:
@@ -220,6 +231,32 @@ class StepGraph:
             stack.pop()
         return self._digests[n]
 
+    def shape_of(self, n: int) -> tuple[bytes, np.ndarray]:
+        """The graph of entity ``n`` with its numbers taken out: a digest of what is left (types, strings, enums,
+        references) and the numbers in the order a depth-first walk first meets them.
+
+        Two writings of one solid whose coordinates differ by rounding (an instanced solid written with its
+        location composed differently) have the same digest and numbers within :data:`SHAPE_TOLERANCE`.
+        """
+        order, seen, stack = [], set(), [n]
+        while stack:  # first-visit order along the references, in the order each record lists them
+            top = stack.pop()
+            if top in seen:
+                continue
+            seen.add(top)
+            order.append(top)
+            stack.extend(reversed(self.refs(top)))
+        digest = hashlib.blake2b(digest_size=16)
+        position = {e: k for k, e in enumerate(order)}
+        values: list[float] = []
+        for e in order:
+            pieces = self._pieces[e]
+            text = "#".join(pieces[::2])  # where the references were
+            digest.update(f"{self.entities[e][0]}({_NUMBER.sub('?', text)})".encode())
+            digest.update(",".join(str(position[int(r)]) for r in pieces[1::2]).encode())
+            values += [float(v) for v in _NUMBER.findall(text)]
+        return digest.digest(), np.array(values)
+
     def placement(self, n: int) -> np.ndarray:
         """The 4x4 frame of an ``AXIS2_PLACEMENT_3D``."""
         _, loc, axis, ref = self.args(n, "AXIS2_PLACEMENT_3D")
@@ -263,38 +300,67 @@ class StepGraph:
         roots = [pd for pd in names if pd not in used]
         require(len(roots) == 1, f"{self.path}: {len(roots)} root products, expected 1")
 
-        def product(pd: int, depth: int) -> Product:
+        def product(pd: int, depth: int, occurrence: str) -> Product:
             require(depth < 32, f"{self.path}: products nested too deep (a cycle?)")
             solids = []
             for rep in reps[pd]:
                 items, context = self.args(rep)[1], _ref(self.args(rep)[2])
                 for item in re.findall(r"#(\d+)", items):
                     if self.entities[int(item)][0] in _SOLIDS:
-                        solids.append((self.digest(int(item)) + self.digest(context)).hex())
-            children = tuple((placed[occ], product(child, depth + 1)) for occ, child in uses[pd])
-            return Product(names[pd], tuple(sorted(solids)), children)
+                        solids.append(((self.digest(int(item)) + self.digest(context)).hex(), (int(item), context)))
+            solids.sort()
+            children = tuple((placed[occ], product(child, depth + 1, _string(self.args(occ)[1]) or names[child]))
+                             for occ, child in uses[pd])
+            return Product(names[pd], tuple(d for d, _ in solids), children, occurrence, tuple(i for _, i in solids))
 
-        return product(roots[0], 0)
+        return product(roots[0], 0, names[roots[0]])
 
 
-def compare_products(path: str, got: Product, want: Product, where: str) -> list[str]:
-    """How ``got`` (a product of the file ``path``) differs from ``want`` (its part file's tree); [] if equal."""
-    if got.name != want.name:
-        return [f"{path}: {where} is named {got.name!r}, its part file's product {want.name!r}"]
+def compare_products(path: str, got: Product, want: Product, where: str, top: bool = True,
+                     near: Callable[[Product, Product], bool] | None = None) -> list[str]:
+    """How ``got`` (a product of the file ``path``) differs from ``want`` (its part file's tree); [] if equal.
+
+    At the top the product names must agree; below it the occurrence names and placements (the files may
+    instance a repeated solid differently). Solids whose digests differ pass if ``near(got, want)`` says their
+    numbers agree within rounding (:meth:`StepGraph.shape_of`).
+    """
+    names = (got.name, want.name) if top else (got.occurrence, want.occurrence)
+    if names[0] != names[1]:
+        return [f"{path}: {where} is named {names[0]!r}, its part file's {names[1]!r}"]
     out = []
-    if got.solids != want.solids:
+    if got.solids != want.solids and not (near is not None and near(got, want)):
         out.append(f"{path}: the B-rep of {where} ({len(got.solids)} solid(s)) differs from its part file's "
                    f"({len(want.solids)} solid(s))")
-    if sorted(got.child_names()) != sorted(want.child_names()):
-        return [*out, f"{path}: {where} holds {sorted(got.child_names())}, its part file "
-                      f"{sorted(want.child_names())}"]
+    got_names = sorted(c.occurrence for _, c in got.children)
+    want_names = sorted(c.occurrence for _, c in want.children)
+    if got_names != want_names:
+        return [*out, f"{path}: {where} holds {got_names}, its part file {want_names}"]
     pending = list(want.children)
     for placement, child in got.children:
         match = [k for k, (p, c) in enumerate(pending)
-                 if c.name == child.name and np.allclose(p, placement, rtol=0, atol=PLACEMENT_TOLERANCE)]
+                 if c.occurrence == child.occurrence and np.allclose(p, placement, rtol=0, atol=PLACEMENT_TOLERANCE)]
         if not match:
-            out.append(f"{path}: {where}/{child.name} is placed differently from its part file")
+            out.append(f"{path}: {where}/{child.occurrence} is placed differently from its part file")
             continue
         _, expected = pending.pop(match[0])
-        out += compare_products(path, child, expected, f"{where}/{child.name}")
+        out += compare_products(path, child, expected, f"{where}/{child.occurrence}", top=False, near=near)
     return out
+
+
+def same_solids(got: Product, got_graph: StepGraph, want: Product, want_graph: StepGraph) -> bool:
+    """True if the two products hold the same solids up to rounding: each of ``got``'s pairs with one of ``want``'s
+    of the same :meth:`StepGraph.shape_of` digest (solid and context) and numbers within :data:`SHAPE_TOLERANCE`."""
+    if len(got.solid_ids) != len(want.solid_ids):
+        return False
+    pending = [(want_graph.shape_of(s), want_graph.shape_of(c)) for s, c in want.solid_ids]
+    for s, c in got.solid_ids:
+        shape, context = got_graph.shape_of(s), got_graph.shape_of(c)
+        match = [k for k, (ws, wc) in enumerate(pending) if _near(shape, ws) and _near(context, wc)]
+        if not match:
+            return False
+        pending.pop(match[0])
+    return True
+
+
+def _near(a: tuple[bytes, np.ndarray], b: tuple[bytes, np.ndarray]) -> bool:
+    return a[0] == b[0] and len(a[1]) == len(b[1]) and bool(np.allclose(a[1], b[1], rtol=0, atol=SHAPE_TOLERANCE))
