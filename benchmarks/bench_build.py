@@ -11,7 +11,8 @@ shown side by side.
     python benchmarks/bench_build.py [--template default] [--before /tmp/main-export] [--repeat 1]
 
 Targets (issue 12): build of templates/default.toml <= 25 s wall, profiles <= 1.0 s, peak <= 1.5 GB.
-The machine is shared: quote the load (``uptime``) with the figures.
+The machine is shared: quote the load (``uptime``) with the figures; the CPU seconds (whole process tree, and
+per stage where report.json records them) depend far less on the load than the wall times.
 """
 
 from __future__ import annotations
@@ -47,9 +48,10 @@ def run(tree: Path, command: str, template: str, keep: Path | None = None) -> di
             shutil.rmtree(keep, ignore_errors=True)
             shutil.copytree(Path(tmp) / "out", keep)
     stages = {k: float(v) for k, v in timings.items() if isinstance(v, (int, float))}
+    stage_cpu = {k: float(v) for k, v in timings.get("cpu", {}).items() if isinstance(v, (int, float))}
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     # ru_maxrss of children is the largest of any child so far (KiB): measure the big command last
-    return {"wall": wall, "cpu": cpu, "peak_mb": after.ru_maxrss / 1024, "stages": stages}
+    return {"wall": wall, "cpu": cpu, "peak_mb": after.ru_maxrss / 1024, "stages": stages, "stage_cpu": stage_cpu}
 
 
 def _row(label: str, values: list[float | None], unit: str = "s") -> str:
@@ -82,8 +84,14 @@ def main() -> None:
         print(_row("CPU (process + children)", [r["cpu"] for r in res]))
         print(_row("peak memory (largest process)", [r["peak_mb"] for r in res], "MB"))
         names = list(dict.fromkeys(k for r in res for k in r["stages"]))
+        print("wall per stage (forked work shows as 'start' and its wait, its own time 'in the child')")
         for name in names:
             print(_row(f"  {name}", [r["stages"].get(name) for r in res]))
+        cpu_names = list(dict.fromkeys(k for r in res for k in r["stage_cpu"]))
+        if cpu_names:
+            print("CPU per stage (report.json timings.cpu; '-' where a tree does not record it)")
+            for name in cpu_names:
+                print(_row(f"  {name}", [r["stage_cpu"].get(name) for r in res]))
 
 
 if __name__ == "__main__":

@@ -117,6 +117,7 @@ class BuildContext:
     layout: OutputLayout
     progress: Progress = lambda event: None
     timings: dict[str, float | list[float]] = field(default_factory=dict)
+    cpu: dict[str, float] = field(default_factory=dict)  # CPU seconds of each stage (and of each forked child)
     profiles: ProfileSet | None = None
     roots: dict[str, RootCurvature] | None = None
     meshing: dict[str, Any] | None = None
@@ -193,6 +194,7 @@ class Forked:
     path: Path
     started: float
     seconds: float = 0.0
+    cpu_seconds: float = 0.0  # the child's own CPU (a forked child's counters start at zero)
 
     @classmethod
     def start(cls, fn: Callable[[], Any]) -> Forked:
@@ -201,10 +203,11 @@ class Forked:
         t0 = time.perf_counter()
         pid = os.fork() if hasattr(os, "fork") else None
         if pid in (0, None):
+            c0 = time.process_time()
             try:
-                out: tuple[bool, Any, float] = (True, fn(), time.perf_counter() - t0)
+                out: tuple[bool, Any, float, float] = (True, fn(), time.perf_counter() - t0, time.process_time() - c0)
             except BaseException as exc:  # handed to the parent, raised there
-                out = (False, exc, time.perf_counter() - t0)
+                out = (False, exc, time.perf_counter() - t0, time.process_time() - c0)
             Path(name).write_bytes(pickle.dumps(out))
             if pid == 0:
                 os._exit(0)  # the child runs none of the parent's exit handlers
@@ -216,7 +219,7 @@ class Forked:
             if os.waitstatus_to_exitcode(status) != 0:
                 raise RuntimeError(f"forked check {self.pid} died (exit {os.waitstatus_to_exitcode(status)})")
         try:
-            ok, value, self.seconds = pickle.loads(self.path.read_bytes())
+            ok, value, self.seconds, self.cpu_seconds = pickle.loads(self.path.read_bytes())
         finally:
             self.path.unlink(missing_ok=True)
         if not ok:
@@ -246,9 +249,9 @@ class Beside:
 
     def _child(self, ctx: BuildContext) -> dict[str, Any]:
         ctx.progress = _silent
-        ctx.timings = {}
+        ctx.timings, ctx.cpu = {}, {}
         run_stages(ctx, self.stages)
-        return {"fields": {f: getattr(ctx, f) for f in self.fields}, "timings": ctx.timings}
+        return {"fields": {f: getattr(ctx, f) for f in self.fields}, "timings": ctx.timings, "cpu": ctx.cpu}
 
 
 @dataclass
@@ -270,7 +273,9 @@ class Join:
         for f, value in out["fields"].items():
             setattr(ctx, f, value)
         ctx.timings.update(out["timings"])
+        ctx.cpu.update(out["cpu"])
         ctx.timings[f"{self.beside.key}: in the child"] = round(job.seconds, 4)
+        ctx.cpu[f"{self.beside.key}: in the child"] = round(job.cpu_seconds, 4)
 
 
 def _silent(event: StageEvent) -> None:
@@ -282,10 +287,11 @@ def run_stages(ctx: BuildContext, stages: Sequence[Stage]) -> None:
     t_start = time.perf_counter()
     for k, stage in enumerate(stages, 1):
         ctx.progress(StageEvent(k, len(stages), stage.name, time.perf_counter() - t_start))
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         stage.run(ctx)
         t1 = time.perf_counter()
         ctx.timings[stage.name] = round(t1 - t0, 4)
+        ctx.cpu[stage.name] = round(time.process_time() - c0, 4)
         ctx.progress(StageEvent(k, len(stages), stage.name, t1 - t_start, t1 - t0))
 
 
@@ -513,6 +519,7 @@ class Interference3D:
         # wall times belong in ``timings``: the rest of report.json is the same bytes on every run
         if job is not None:
             ctx.timings["interference 3d: in the child"] = round(job.seconds, 4)
+            ctx.cpu["interference 3d: in the child"] = round(job.cpu_seconds, 4)
         ctx.timings["interference 3d: meshes"] = round(result["mesh"].pop("build_seconds"), 4)
         ctx.timings["interference 3d: per angle"] = [round(s, 4) for s in result.pop("seconds")]
         ctx.interference_3d = result
@@ -548,6 +555,7 @@ class ExportDeformed:
         ctx.deformed = deformed = job.result() if job is not None else _write_deformed(ctx)
         if job is not None:
             ctx.timings["export deformed: in the child"] = round(job.seconds, 4)
+            ctx.cpu["export deformed: in the child"] = round(job.cpu_seconds, 4)
         parts, layout = ctx.require_parts(), ctx.layout
         rigid, wg, rim_volume = parts.rigid_spline, parts.wave_generator, deformed["volume_mm3"]
         ctx.step_expected += [
@@ -726,7 +734,12 @@ def _write_report(ctx: BuildContext) -> None:
     rep["files"] = sorted(set(layout.files()) | {layout.relative(layout.report_json),
                                                   layout.relative(layout.report_html)})
     rep["checks"] = verdicts(rep)
-    rep["timings"] = {"note": "wall seconds; the only part of this report that changes between runs", **ctx.timings}
+    t = os.times()
+    rep["timings"] = {"note": "wall seconds; the only part of this report that changes between runs", **ctx.timings,
+                      "cpu": {"note": "CPU seconds per stage and forked child; process and children (forked checks, "
+                                      "STEP writers and re-import workers) so far, this job or not", **ctx.cpu,
+                              "process": round(t.user + t.system, 4),
+                              "children": round(t.children_user + t.children_system, 4)}}
     ctx.report = rep
     write_json(layout.report_json, rep)
     write_html(rep, layout.root)
