@@ -32,6 +32,7 @@ __all__ = [
     "MaterialsTable",
     "PrintInputs",
     "RatingInputs",
+    "ReportInputs",
     "RigidInputs",
     "SamplingInputs",
     "ToleranceInputs",
@@ -282,6 +283,19 @@ class ExportInputs:
 
 
 @dataclass(frozen=True)
+class ReportInputs:
+    """``[report]``: report.html."""
+
+    viewer: str = param("decimated", "-", "report.html's 3D view: decimated (each model embedded with at most "
+                        "report.viewer_triangles triangles, its vertices clustered on a grid), full (the glb/ files "
+                        "as written) or off (no 3D view); the glb/ files "
+                        "are always full", choices=("decimated", "full", "off"))
+    viewer_triangles: int = param(60000, "-", "most triangles of each model (assembly, deformed assembly) in "
+                                  "report.html's 3D view when viewer = decimated (the default drive: a 0.2 mm grid, "
+                                  "a 4.2 MB page instead of 9.4 MB)", minimum=1000, maximum=10000000)
+
+
+@dataclass(frozen=True)
 class FlexsplineCTCInputs:
     """``[flexspline_ctc]``: the flexspline tooth given directly as CTC arcs (``flexspline.profile = "ctc"``).
 
@@ -453,6 +467,7 @@ class DriveDesign:
     wave_generator: WaveGeneratorInputs = field(default_factory=WaveGeneratorInputs)
     meshing: MeshingInputs = field(default_factory=MeshingInputs)
     export: ExportInputs = field(default_factory=ExportInputs)
+    report: ReportInputs = field(default_factory=ReportInputs)
     tolerance: ToleranceInputs = field(default_factory=ToleranceInputs)
     print: PrintInputs = field(default_factory=PrintInputs)
     load: LoadInputs = field(default_factory=LoadInputs)

@@ -130,6 +130,7 @@ class BuildContext:
     deformed: dict[str, Any] | None = None
     rim_meshes: dict[float, tuple[Any, Any]] = field(default_factory=dict)  # the 3D check's deformed rims by angle
     glb_models: dict[str, list[Any]] = field(default_factory=dict)  # GLB file stem -> its MeshParts
+    glb_view: dict[str, tuple[list[Any], float]] = field(default_factory=dict)  # the 3D view's models, grid cells
     glb: dict[str, Any] | None = None
     step_expected: list[StepExpectation] = field(default_factory=list)
     step_volumes: dict[str, float] = field(default_factory=dict)  # re-imported STEP volumes by expectation key
@@ -590,13 +591,18 @@ class ExportGlb:
     name = "export glb"
 
     def run(self, ctx: BuildContext) -> None:
-        from gearcad.report.glb import drive_models, write_glb
+        from gearcad.report.glb import decimated, drive_models, write_glb
 
         assert ctx.deformed is not None, "the deformed export runs first"
         ctx.glb_models = drive_models(list(ctx.require_parts()), ctx.meshes, ctx.rim_meshes,
                                       ctx.deformed["wave_generator_deg"])
         for key, mesh_parts in ctx.glb_models.items():
             write_glb(ctx.layout.root / "glb" / f"{key}.glb", mesh_parts)
+        if ctx.design.report.viewer == "decimated":  # report.html embeds lighter copies (report.viewer_triangles)
+            for key, mesh_parts in ctx.glb_models.items():
+                ctx.glb_view[key] = decimated(mesh_parts, ctx.design.report.viewer_triangles)
+                if ctx.glb_view[key][1] > 0:
+                    write_glb(ctx.layout.root / "glb" / "view" / f"{key}.glb", ctx.glb_view[key][0])
 
 
 class CheckGlb:
@@ -605,12 +611,15 @@ class CheckGlb:
     name = "check glb"
 
     def run(self, ctx: BuildContext) -> None:
-        from gearcad.checks.glb import check_drive_glbs
+        from gearcad.checks.glb import check_drive_glbs, check_view_glbs
 
         assert ctx.interference_3d is not None, "the 3D check runs first"
         stl_triangles = {name: r.stl_triangles for name, r in ctx.part_checks.items()}
         rim_triangles = ctx.interference_3d["mesh"]["triangles"]["flexspline"]
         ctx.glb = check_drive_glbs(ctx.layout.root, ctx.glb_models, stl_triangles, rim_triangles)
+        page = ctx.design.report
+        ctx.glb["view"] = check_view_glbs(ctx.layout.root, ctx.glb_view, ctx.glb["models"], page.viewer,
+                                          page.viewer_triangles)
 
 
 class CheckStep:
@@ -828,7 +837,8 @@ def verify_folder(folder: Path, workers: int = 2) -> dict[str, Any]:
         out[name]["3mf"] = check_mesh(f"{mf}", trimesh.Trimesh(v3, t3, process=True), r["volume_mm3"], per_solid=multi)
         if name in teeth:
             out[name]["3mf_on_outline"] = vertices_on_outline(f"{mf}", v3, loops, band, z_range, tol, t3)
-    for model in rep.get("glb", {}).get("models", {}).values():
+    glb_section = rep.get("glb", {})
+    for model in [*glb_section.get("models", {}).values(), *glb_section.get("view", {}).get("models", {}).values()]:
         glb_path = folder / model["file"]
         glb = read_checked(glb_path, "GLB file", partial(read_glb, glb_path))
         triangles = {p.name: len(p.triangles) for p in glb}

@@ -163,7 +163,8 @@ def test_freecad_opens_every_step_file(built, tmp_path):
 
 
 def test_3d_view(built, tmp_path):
-    """report.html's 3D view: the browser reads both GLB files with the STL / 3D-check triangle counts and draws."""
+    """report.html's 3D view: the glb/ files hold the STL / 3D-check meshes; the browser reads the models the page
+    embeds (report.viewer = decimated: within 60000 triangles each) with their triangle counts and draws."""
     a, _ = built
     rep = json.loads((a / "report.json").read_text(encoding="utf-8"))
     expected = {n: p["stl_triangles"] for n, p in rep["parts"].items()}
@@ -171,11 +172,21 @@ def test_3d_view(built, tmp_path):
     assert rep["glb"]["models"]["assembly"]["parts"] == list(rep["parts"])
     assert rep["glb"]["models"]["assembly_deformed"]["parts"] == ["flexspline_deformed", "rigid_spline",
                                                                   "wave_generator"]
+    view = rep["glb"]["view"]  # report.viewer = "decimated" (the default): at most 60000 triangles per model
+    assert view["mode"] == "decimated" and view["triangle_budget"] == 60000
     info = browser.viewer_info(a, tmp_path)
     assert info["error"] is None
     for key, model in rep["glb"]["models"].items():
         assert (a / model["file"]).stat().st_size == model["bytes"]
-        assert info["models"][key]["parts"] == [{"name": n, "triangles": expected[n]} for n in model["parts"]]
+        assert model["triangles"] == {n: expected[n] for n in model["parts"]}  # the glb/ files: the full meshes
+        shown = view["models"][key]
+        assert (a / shown["file"]).stat().st_size == shown["bytes"] and shown["parts"] == model["parts"]
+        if shown["cell_mm"] > 0:  # a lighter copy in glb/view/
+            assert sum(shown["triangles"].values()) <= 60000 < sum(model["triangles"].values())
+        else:
+            assert shown["file"] == model["file"] and sum(model["triangles"].values()) <= 60000
+        assert info["models"][key]["parts"] == [{"name": n, "triangles": shown["triangles"][n]}
+                                                for n in shown["parts"]]
     assert browser.drawn(browser.canvas_pixels(a, tmp_path, info["canvas"])).mean() > 0.03
 
 

@@ -154,3 +154,98 @@ def test_corrupted_glb_leaves_a_blank_canvas(page, tmp_path):
     dom_rect = browser.viewer_info(page, tmp_path)["canvas"]  # same layout as the good page
     px = browser.canvas_pixels(bad, tmp_path, dom_rect)
     assert browser.drawn(px).mean() == 0.0  # nothing but the background colour
+
+
+def _dense() -> list[MeshPart]:
+    """A finely meshed ring and hub (the assembly's shapes with 12 times the sections)."""
+    ring = trimesh.creation.annulus(r_min=12.0, r_max=20.0, height=10.0, sections=1200)
+    hub = trimesh.creation.cylinder(radius=11.0, height=30.0, sections=800)
+    return [_part("ring", ring, RED), _part("hub", hub, BLUE)]
+
+
+def test_decimated_meets_the_budget_near_the_original():
+    """Vertex clustering: at most the budget, every vertex within a cell diagonal of the original's, on a grid
+    at the budget's edge (control: half its cell exceeds the budget), the same bytes on every run."""
+    from scipy.spatial import cKDTree
+
+    from gearcad.report.glb import clustered, decimated
+
+    parts = _dense()
+    full = sum(len(p.triangles) for p in parts)
+    same, cell = decimated(parts, full)
+    assert cell == 0.0 and same == parts  # within the budget: unchanged
+    budget = full // 4
+    light, cell = decimated(parts, budget)
+    assert 0.0 < cell < 1.0 and 0.8 * budget < sum(len(p.triangles) for p in light) <= budget
+    assert [p.name for p in light] == ["ring", "hub"] and [p.color for p in light] == [RED, BLUE]
+    for p, q in zip(parts, light, strict=True):
+        dist, _ = cKDTree(p.vertices).query(q.vertices)
+        assert dist.max() <= cell * np.sqrt(3)
+        assert q.triangles.max() == len(q.vertices) - 1  # compact: every vertex used
+    origin = np.vstack([p.vertices for p in parts]).min(axis=0)
+    finer = sum(len(clustered(p, 0.5 * cell, origin).triangles) for p in parts)
+    assert finer > budget  # control: not coarser than the budget needs
+    again, _ = decimated(parts, budget)
+    assert all(np.array_equal(a.vertices, b.vertices) and np.array_equal(a.triangles, b.triangles)
+               for a, b in zip(light, again, strict=True))
+
+
+def _view_folder(folder: Path, mode: str, budget: int = 3000) -> Path:
+    """A report folder as a build writes it with ``report.viewer = mode``: glb/ files and the view's copies."""
+    from gearcad.checks.glb import check_view_glbs
+    from gearcad.report.glb import decimated
+
+    dense = _dense()
+    sources = {"assembly": dense, "assembly_deformed": [replace(dense[0], name="ring_deformed"), dense[1]]}
+    models, view = {}, {}
+    for key, parts in sources.items():
+        rel = f"glb/{key}.glb"
+        models[key] = {"file": rel, "label": key.replace("_", " "), **check_glb(_write(folder / rel, parts), parts)}
+        if mode == "decimated":
+            view[key] = decimated(parts, budget)
+            _write(folder / "glb" / "view" / f"{key}.glb", view[key][0])
+    section = {"reader": "pygltflib", "models": models,
+               "view": check_view_glbs(folder, view, models, mode, budget)}
+    write_html({"name": "viewer test", "glb": section}, folder)
+    return folder
+
+
+def test_page_embeds_the_decimated_models_and_draws_them(tmp_path):
+    """report.viewer = decimated: the page holds the glb/view copies, not the full files, and Chromium draws
+    them with their triangle counts; full embeds the glb/ files; off leaves the 3D view out (controls)."""
+    light = _view_folder(tmp_path / "decimated", "decimated")
+    full = _view_folder(tmp_path / "full", "full")
+    off = _view_folder(tmp_path / "off", "off")
+    text = {k: (f / "report.html").read_text(encoding="utf-8") for k, f in
+            (("decimated", light), ("full", full), ("off", off))}
+    for key in ("assembly", "assembly_deformed"):
+        small = base64.b64encode((light / "glb" / "view" / f"{key}.glb").read_bytes()).decode()
+        large = base64.b64encode((light / "glb" / f"{key}.glb").read_bytes()).decode()
+        assert small in text["decimated"] and large not in text["decimated"] and large in text["full"]
+    assert len(text["decimated"]) < 0.5 * len(text["full"])
+    assert "3D view" not in text["off"] and "application/octet-stream" not in text["off"]
+    info = browser.viewer_info(light, tmp_path)
+    assert info["error"] is None and info["frames"] >= 1
+    for key in ("assembly", "assembly_deformed"):
+        parts = read_glb(light / "glb" / "view" / f"{key}.glb")
+        assert sum(len(p.triangles) for p in parts) <= 3000
+        assert info["models"][key]["parts"] == [{"name": p.name, "triangles": len(p.triangles)} for p in parts]
+    px = browser.canvas_pixels(light, tmp_path, info["canvas"])
+    assert 0.03 < browser.drawn(px).mean() < 0.9 and reddish(px).mean() > 0.005
+
+
+def test_verdict_rows_hold_the_view_to_its_budget():
+    """report.html's checks table: a row per decimated view model, failing when it exceeds the budget (control)."""
+    from gearcad.checks.verdicts import _glb_rows
+
+    full = {"file": "glb/assembly.glb", "triangles": {"ring": 9600, "hub": 3200}}
+    shown = {"file": "glb/view/assembly.glb", "triangles": {"ring": 2000, "hub": 900}, "cell_mm": 0.2}
+    report = {"parts": {"ring": {"stl_triangles": 9600}, "hub": {"stl_triangles": 3200}},
+              "glb": {"reader": "pygltflib", "models": {"assembly": full},
+                      "view": {"mode": "decimated", "triangle_budget": 3000, "models": {"assembly": shown}}}}
+    rows = _glb_rows(report)
+    assert [r["passed"] for r in rows] == [True, True] and rows[1]["value"] == 2900
+    report["glb"]["view"]["triangle_budget"] = 2800
+    assert [r["passed"] for r in _glb_rows(report)] == [True, False]
+    report["glb"]["view"] = {"mode": "full", "models": {"assembly": {**full, "cell_mm": 0.0}}}
+    assert len(_glb_rows(report)) == 1  # the full files are the glb/ rows already

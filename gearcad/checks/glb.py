@@ -18,7 +18,7 @@ import pygltflib
 from gearcad.checks import require
 from gearcad.report.glb import MODEL_LABELS, MeshPart, srgb_from_linear
 
-__all__ = ["GlbPart", "check_drive_glbs", "check_glb", "read_glb"]
+__all__ = ["GlbPart", "check_drive_glbs", "check_glb", "check_view_glbs", "read_glb"]
 
 _DTYPES = {5121: np.uint8, 5123: np.uint16, 5125: np.uint32, 5126: np.float32}
 _WIDTH = {"SCALAR": 1, "VEC3": 3}
@@ -125,4 +125,38 @@ def check_drive_glbs(folder: Path, models: dict[str, list[MeshPart]], stl_triang
         for name, n in got["triangles"].items():
             require(n == expected[name], f"{rel}: {name} has {n} triangles, its source mesh {expected[name]}")
         out["models"][key] = {"file": rel, "label": MODEL_LABELS[key], **got}
+    return out
+
+
+def check_view_glbs(folder: Path, view: dict[str, tuple[list[MeshPart], float]], models: dict[str, Any],
+                    mode: str, budget: int) -> dict[str, Any]:
+    """The models report.html's 3D view embeds (``report.viewer``), checked like the glb/ files.
+
+    Args:
+        folder: the build folder.
+        view: model key -> its decimated parts and grid cell (:func:`gearcad.report.glb.decimated`), written to
+            ``glb/view/<model>.glb`` where the cell is not 0 (``viewer = "decimated"``; empty otherwise).
+        models: the ``glb`` section's ``models`` (:func:`check_drive_glbs`).
+        mode: ``report.viewer``: decimated, full or off.
+        budget: ``report.viewer_triangles``.
+
+    Returns:
+        The ``glb.view`` section of report.json: per model the file embedded, its parts, triangles, bytes and
+        grid cell (mm; 0: the full file).
+    """
+    out: dict[str, Any] = {"mode": mode, "models": {}}
+    if mode == "off":
+        return out
+    if mode == "decimated":
+        out["triangle_budget"] = budget
+    for key, full in models.items():
+        parts, cell = view.get(key, ([], 0.0))
+        if cell > 0:
+            rel = f"glb/view/{key}.glb"
+            got = check_glb(folder / rel, parts)
+            total = sum(got["triangles"].values())
+            require(total <= budget, f"{rel}: {total} triangles, more than report.viewer_triangles = {budget}")
+            out["models"][key] = {"file": rel, "label": full["label"], **got, "cell_mm": cell}
+        else:
+            out["models"][key] = {**full, "cell_mm": 0.0}
     return out

@@ -150,10 +150,16 @@ def _glb_rows(report: dict[str, Any]) -> list[dict[str, Any]]:
     source = {n: p.get("stl_triangles") for n, p in report.get("parts", {}).items()}
     source["flexspline_deformed"] = report.get("interference_3d", {}).get("mesh", {}).get("triangles", {}).get(
         "flexspline")
-    return [_row(f"{m['file']}: triangles re-read by {report['glb']['reader']}", sum(m["triangles"].values()),
+    rows = [_row(f"{m['file']}: triangles re-read by {report['glb']['reader']}", sum(m["triangles"].values()),
                  "triangles", "= the STL / 3D-check meshes, part by part, names as the STEP parts",
                  all(source.get(n) == t for n, t in m["triangles"].items()))
             for m in report["glb"]["models"].values()]
+    view = report["glb"].get("view", {})
+    return rows + [_row(f"{m['file']}: 3D view's triangles re-read by {report['glb']['reader']}",
+                        sum(m["triangles"].values()), "triangles", f"<= report.viewer_triangles "
+                        f"({view['triangle_budget']}), vertices on a {m['cell_mm']:.3f} mm grid",
+                        sum(m["triangles"].values()) <= view["triangle_budget"])
+                   for m in view.get("models", {}).values() if m.get("cell_mm")]
 
 
 def verdicts(report: dict[str, Any]) -> list[dict[str, Any]]:

@@ -23,7 +23,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["MODEL_LABELS", "MeshPart", "drive_models", "linear_from_srgb", "srgb_from_linear", "write_glb"]
+__all__ = ["MODEL_LABELS", "MeshPart", "clustered", "decimated", "drive_models", "linear_from_srgb", "srgb_from_linear",
+           "write_glb"]
 
 # file stem -> what the report's 3D view calls it
 MODEL_LABELS = {"assembly": "assembly", "assembly_deformed": "deformed assembly"}
@@ -80,6 +81,65 @@ def drive_models(parts: Sequence[Any], meshes: dict[str, Any], rim_meshes: dict[
     rim_part = MeshPart("flexspline_deformed", rim[0], rim[1], nominal["flexspline"].color)
     return {"assembly": list(nominal.values()),
             "assembly_deformed": [rim_part, nominal["rigid_spline"], nominal["wave_generator"].rotated_z(omega)]}
+
+
+def clustered(part: MeshPart, cell: float, origin: np.ndarray) -> MeshPart:
+    """``part`` with its vertices clustered on a grid of ``cell`` mm cubes (corner ``origin``): the vertices in
+    one cube become one at their mean, triangles that lose a corner that way and repeats of a triangle are
+    dropped, the others keep their sense.
+
+    Every vertex of the result is the mean of vertices of ``part`` within one cube: within ``cell * sqrt(3)``
+    of them.
+    """
+    v = np.asarray(part.vertices, dtype=float)
+    cube = np.floor((v - origin) / cell).astype(np.int64)
+    cube -= cube.min(axis=0)
+    n = cube.max(axis=0) + 1
+    _, index = np.unique((cube[:, 0] * n[1] + cube[:, 1]) * n[2] + cube[:, 2], return_inverse=True)
+    count = np.bincount(index)
+    means = np.column_stack([np.bincount(index, weights=v[:, i]) / count for i in range(3)])
+    tri = index[np.asarray(part.triangles)]
+    tri = tri[(tri[:, 0] != tri[:, 1]) & (tri[:, 1] != tri[:, 2]) & (tri[:, 0] != tri[:, 2])]
+    ordered = np.sort(tri, axis=1)
+    m = int(len(means))
+    _, first = np.unique((ordered[:, 0] * m + ordered[:, 1]) * m + ordered[:, 2], return_index=True)
+    tri = tri[np.sort(first)]
+    used, compact = np.unique(tri, return_inverse=True)
+    return MeshPart(part.name, means[used], compact.reshape(-1, 3), part.color)
+
+
+def decimated(parts: Sequence[MeshPart], budget: int) -> tuple[list[MeshPart], float]:
+    """``parts`` with at most ``budget`` triangles in all, for report.html's 3D view: each clustered
+    (:func:`clustered`) on one grid whose cell is at the budget's edge (doubled from 1e-4 of the model's size
+    until the budget is met, then 10 halvings of the last bracket; the count is not monotone in the cell, so
+    this is the edge bisection finds, not always the very smallest cell).
+
+    Returns:
+        The parts and the cell (mm); the parts themselves and 0.0 when they are within the budget already.
+    """
+    if sum(len(p.triangles) for p in parts) <= budget:
+        return list(parts), 0.0
+    points = np.vstack([np.asarray(p.vertices, dtype=float) for p in parts])
+    origin = points.min(axis=0)
+    size = float(np.linalg.norm(points.max(axis=0) - origin))
+
+    def made(cell: float) -> tuple[list[MeshPart], int]:
+        out = [clustered(p, cell, origin) for p in parts]
+        return out, sum(len(p.triangles) for p in out)
+
+    lo, hi = 0.0, 1e-4 * size
+    best, n = made(hi)
+    while n > budget and hi < size:
+        lo, hi = hi, 2.0 * hi
+        best, n = made(hi)
+    for _ in range(10):
+        mid = 0.5 * (lo + hi)
+        trial, n = made(mid)
+        if n <= budget:
+            hi, best = mid, trial
+        else:
+            lo = mid
+    return best, hi
 
 
 def linear_from_srgb(c: float) -> float:

@@ -32,8 +32,17 @@ def _inline(path: Path) -> str:
 
 
 def viewer_section(report: dict[str, Any], folder: Path) -> str:
-    """The "3D view" section, or "" when the build wrote no GLB files (``gearcad profiles``)."""
-    models = report.get("glb", {}).get("models", {})
+    """The "3D view" section, or "" when the build wrote no GLB files (``gearcad profiles``) or
+    ``report.viewer = "off"``.
+
+    The models are ``glb.view``'s (``report.viewer``: decimated copies in ``glb/view/``, or the glb/ files
+    themselves), or the glb/ files where report.json has no view section.
+    """
+    glb = report.get("glb", {})
+    view = glb.get("view", {"mode": "full", "models": glb.get("models", {})})
+    if view["mode"] == "off":
+        return ""
+    models = view["models"]
     present = {k: m for k, m in models.items() if (folder / m["file"]).is_file()}
     if not present:
         return ""
@@ -44,7 +53,9 @@ def viewer_section(report: dict[str, Any], folder: Path) -> str:
     blobs = "".join(
         f"<script type='application/octet-stream' id='{ids[k]}'>"
         f"{base64.b64encode((folder / m['file']).read_bytes()).decode('ascii')}</script>" for k, m in present.items())
-    files = ", ".join(f"{html.escape(m['file'])} ({m['bytes']:,} bytes)" for m in present.values())
+    files = ", ".join(f"{html.escape(m['file'])} ({m['bytes']:,} bytes, {sum(m['triangles'].values()):,} triangles"
+                      + (f", vertices clustered on a {m['cell_mm']:.3f} mm grid" if m.get("cell_mm") else "") + ")"
+                      for m in present.values())
     return (f"<h2>3D view</h2><div id='gc-viewer' data-models='{html.escape(json.dumps(ids))}'>"
             f"<div class='gc-bar'>{radios}</div><div class='gc-stage'><canvas></canvas></div>"
             "<div class='gc-parts'></div>"
