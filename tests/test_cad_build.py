@@ -14,6 +14,7 @@ import trimesh
 
 from gearcad.report.glb import MeshPart, write_glb
 from tests import browser
+from tests.test_step_structure import _bump_a_digit, _edit, _entity_of
 
 pytestmark = pytest.mark.cad
 
@@ -223,7 +224,14 @@ def _drop_glb_triangle(path: Path) -> None:
                      for n, g in scene.geometry.items()])
 
 
+def _move_a_point_in_the_assembly(path: Path) -> None:
+    """One digit of one coordinate of the rigid spline's copy in assembly.step changed (its part file untouched)."""
+    data = path.read_bytes()
+    path.write_bytes(_edit(data, _entity_of(data, "rigid_spline", b"CARTESIAN_POINT"), _bump_a_digit))
+
+
 CORRUPTIONS = {
+    "assembly STEP with a moved point": ("step/assembly.step", _move_a_point_in_the_assembly),
     "truncated deformed STEP": ("step/flexspline_deformed.step", _truncate),
     "shifted STL vertex": ("stl/flexspline.stl", _shift_vertex),
     "DXF missing an entity": ("dxf/rigid_spline.dxf", _drop_entity),
