@@ -31,6 +31,10 @@ from typing import TYPE_CHECKING
 
 from gearcad.errors import DesignError
 
+# Radial width of a hat flexspline's flange ring (the thick ring carrying the bolt holes), in flexspline pitch
+# diameters: the solid (gearcad.cad.flexspline) and gearcad check's volume (gearcad.checks.folder) share it.
+HAT_FLANGE_RING_WIDTH = 0.1
+
 if TYPE_CHECKING:  # pragma: no cover
     from gearcad.design import DriveDesign
 

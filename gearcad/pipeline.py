@@ -780,7 +780,9 @@ def verify_folder(folder: Path, workers: int = 2) -> dict[str, Any]:
     """``gearcad check``: re-verify a build folder against the design in its report.json.
 
     Expectations come from the design rebuilt from report.json's ``inputs``
-    (tooth counts) and from the DXF outlines (checked closed first); every file
+    (tooth counts; the flexspline, rigid-spline and cutter volumes from its profiles,
+    the chain run again, against which report.json's own figures are checked too)
+    and from the DXF outlines (checked closed first); every file
     of the build is read back (STEP incl. the deformed ones, STL, 3MF, DXF) and
     a file that cannot be read fails the check naming it
     (:mod:`gearcad.checks.folder`).
@@ -790,7 +792,7 @@ def verify_folder(folder: Path, workers: int = 2) -> dict[str, Any]:
 
     from gearcad.cad.part import PART_NAMES
     from gearcad.checks import require
-    from gearcad.checks.folder import dxf_loops, read_checked, vertices_on_outline
+    from gearcad.checks.folder import FolderVolumes, dxf_loops, read_checked, vertices_on_outline
     from gearcad.checks.glb import read_glb
     from gearcad.checks.mesh import check_mesh, count_teeth, load_mesh, read_3mf, section_points, toothed_points
     from gearcad.checks.step import assembly_summary, check_step, reimport_all
@@ -804,6 +806,7 @@ def verify_folder(folder: Path, workers: int = 2) -> dict[str, Any]:
     design = design_from_dict({k: v for k, v in rep["inputs"].items() if k != "materials"})
     missing = [f for f in rep.get("files", []) if not (folder / f).is_file()]
     require(not missing, f"{folder}: missing files {missing[:5]}")
+    volumes = FolderVolumes.of(design, rep)  # from the design's profiles, not from the report checked
     teeth = {"flexspline": design.z_f, "rigid_spline": design.z_c, "pinion_cutter": design.cutter_teeth}
     fd = design.dimensions.flexspline
     toothed_z = {"flexspline": (fd.length - fd.face_width, fd.length)}
@@ -820,7 +823,9 @@ def verify_folder(folder: Path, workers: int = 2) -> dict[str, Any]:
         z_range = toothed_z.get(name, (-np.inf, np.inf))
         multi = r["solids"] > 1
         mesh = read_checked(stl, "STL file", partial(load_mesh, stl))
-        out[name] = {"dxf_circles": len(circles), "stl": check_mesh(f"{stl}", mesh, r["volume_mm3"], per_solid=multi)}
+        out[name] = {"dxf_circles": len(circles),
+                     "stl": check_mesh(f"{stl}", mesh, volumes.volume(name), per_solid=multi,
+                                       reference=volumes.source(name))}
         if name in teeth:
             out[name]["stl_on_outline"] = vertices_on_outline(f"{stl}", mesh.vertices, loops, band, z_range, tol,
                                                                  mesh.faces)
@@ -834,7 +839,8 @@ def verify_folder(folder: Path, workers: int = 2) -> dict[str, Any]:
         require(label == name and len(t3) == len(mesh.faces),
                 f"{mf}: the 3MF file holds {label!r} with {len(t3)} triangles, not {name}'s mesh of the STL "
                 f"({len(mesh.faces)} triangles)")
-        out[name]["3mf"] = check_mesh(f"{mf}", trimesh.Trimesh(v3, t3, process=True), r["volume_mm3"], per_solid=multi)
+        out[name]["3mf"] = check_mesh(f"{mf}", trimesh.Trimesh(v3, t3, process=True), volumes.volume(name),
+                                      per_solid=multi, reference=volumes.source(name))
         if name in teeth:
             out[name]["3mf_on_outline"] = vertices_on_outline(f"{mf}", v3, loops, band, z_range, tol, t3)
     glb_section = rep.get("glb", {})
@@ -845,31 +851,29 @@ def verify_folder(folder: Path, workers: int = 2) -> dict[str, Any]:
         require([p.name for p in glb] == model["parts"] and triangles == model["triangles"],
                 f"{glb_path}: parts {triangles} differ from report.json's {model['triangles']}")
     deformed = rep.get("deformed", {})
-    step: dict[Path, tuple[str, float, int, str, list[str] | None]] = {
-        folder / "step" / f"{n}.step": (n, rep["parts"][n]["volume_mm3"], rep["parts"][n]["solids"], n, None)
-        for n in PART_NAMES}
-    step[folder / "step" / "assembly.step"] = ("assembly", rep["assembly"]["volume_mm3"],
-                                               sum(rep["parts"][n]["solids"] for n in PART_NAMES), "harmonic_drive",
-                                               list(PART_NAMES))
+    step: dict[Path, tuple[tuple[str, ...], int, str, list[str] | None]] = {
+        folder / "step" / f"{n}.step": ((n,), rep["parts"][n]["solids"], n, None) for n in PART_NAMES}
+    step[folder / "step" / "assembly.step"] = (tuple(PART_NAMES), sum(rep["parts"][n]["solids"] for n in PART_NAMES),
+                                               "harmonic_drive", list(PART_NAMES))
     if deformed:
         files = deformed["files"]
-        step[folder / files["flexspline_deformed"]] = ("flexspline_deformed", deformed["volume_mm3"], 1,
-                                                       "flexspline_deformed", None)
+        step[folder / files["flexspline_deformed"]] = (("flexspline_deformed",), 1, "flexspline_deformed", None)
         step[folder / files["assembly_deformed"]] = (
-            "assembly_deformed", deformed["volume_mm3"] + rep["parts"]["rigid_spline"]["volume_mm3"]
-            + rep["parts"]["wave_generator"]["volume_mm3"],
+            ("flexspline_deformed", "rigid_spline", "wave_generator"),
             1 + rep["parts"]["rigid_spline"]["solids"] + rep["parts"]["wave_generator"]["solids"],
             "harmonic_drive_deformed", ["flexspline_deformed", "rigid_spline", "wave_generator"])
-    back = reimport_all([p for p, e in step.items() if e[4] is None], workers,
-                        [p for p, e in step.items() if e[4] is not None])
-    by_name = {e[0]: back[str(p)] for p, e in step.items()}
-    for path, (_name, volume, solids, label, children) in step.items():
+    back = reimport_all([p for p, e in step.items() if e[3] is None], workers,
+                        [p for p, e in step.items() if e[3] is not None])
+    by_name = {e[0][0]: back[str(p)] for p, e in step.items() if len(e[0]) == 1}
+    for path, (names, solids, label, children) in step.items():
         summary = back[str(path)]
         if children is not None:
             summary = read_checked(path, "STEP file", partial(assembly_summary, str(path), summary,
                                                               {c: by_name[c] for c in children if c in by_name}))
-        read_checked(path, "STEP file", partial(check_step, f"{path}", summary, volume, solids, label=label,
-                                                children=children))
+        read_checked(path, "STEP file", partial(check_step, f"{path}", summary, volumes.volume(*names), solids,
+                                                label=label, children=children,
+                                                volume_tolerance=volumes.tolerance(*names)))
+    volumes.check_report(rep_path)
     return out
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -262,6 +263,54 @@ def test_check_command_catches_each_corruption(built, tmp_path, case):
     assert r.returncode == 1, r.stderr
     assert "check failed" in r.stderr and "internal error" not in r.stderr, r.stderr
     assert Path(rel).name in r.stderr, r.stderr
+
+
+def _scale_rigid_axially(folder: Path, factor: float) -> None:
+    """The rigid spline made ``factor`` times wider about its mid-plane in its STL, 3MF and STEP files alike, and
+    report.json's volume for it edited to match: a corruption consistent across every file that records it."""
+    import numpy as np
+
+    from gearcad.cad.export import write_3mf
+    from gearcad.checks.mesh import read_3mf
+
+    rep_path = folder / "report.json"
+    rep = json.loads(rep_path.read_text(encoding="utf-8"))
+    z0, z1 = rep["parts"]["rigid_spline"]["dimensions"]["z_range_mm"]
+    mid = 0.5 * (z0 + z1)
+    mesh = trimesh.load(str(folder / "stl" / "rigid_spline.stl"), force="mesh")
+    v = mesh.vertices.copy()
+    v[:, 2] = mid + factor * (v[:, 2] - mid)
+    trimesh.Trimesh(v, mesh.faces, process=False).export(str(folder / "stl" / "rigid_spline.stl"))
+    name, v3, t3 = read_3mf(folder / "3mf" / "rigid_spline.3mf")
+    v3 = np.array(v3, dtype=float)
+    v3[:, 2] = mid + factor * (v3[:, 2] - mid)
+    write_3mf(folder / "3mf" / "rigid_spline.3mf", v3, np.asarray(t3), name)
+    step = folder / "step" / "rigid_spline.step"
+    point = re.compile(r"(CARTESIAN_POINT\('[^']*',\(\s*[-+.\dEe]+\s*,\s*[-+.\dEe]+\s*,\s*)([-+.\dEe]+)")
+    step.write_text(point.sub(lambda m: f"{m.group(1)}{mid + factor * (float(m.group(2)) - mid)!r}",
+                              step.read_text(encoding="utf-8")), encoding="utf-8")
+    rep["parts"]["rigid_spline"]["volume_mm3"] *= factor
+    rep_path.write_text(json.dumps(rep), encoding="utf-8")
+
+
+def test_check_expects_the_designs_volumes_not_the_reports(built, tmp_path):
+    """Control: the rigid spline 1 % wider in its STL, 3MF and STEP files and in report.json alike; `gearcad check`
+    recomputes the volume from the design's profiles and fails at the STL, naming it and the design's volume."""
+    a, _ = built
+    copy = tmp_path / "copy"
+    shutil.copytree(a, copy)
+    _scale_rigid_axially(copy, 1.01)
+    r = run("check", str(copy))
+    assert r.returncode == 1, r.stderr
+    assert re.search(r"stl/rigid_spline.stl: mesh volume differs from the design's volume \(from its profiles\) by "
+                     r"\+(0\.9|1\.0)\d*%", r.stderr), r.stderr
+    # the STEP file really is consistent with the edited report (what a check against the report would pass)
+    from gearcad.checks.step import reimport_all
+
+    rep = json.loads((copy / "report.json").read_text(encoding="utf-8"))
+    back = reimport_all([copy / "step" / "rigid_spline.step"], 0)[str(copy / "step" / "rigid_spline.step")]
+    assert back["valid"] and back["volume_mm3"] == pytest.approx(rep["parts"]["rigid_spline"]["volume_mm3"],
+                                                                 rel=1e-6)
 
 
 def test_theoretical_ring(tmp_path):

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
+from gearcad.checks import CheckError
 from gearcad.design import DriveDesign, DriveInputs, FlexsplineInputs, RigidInputs, WaveGeneratorInputs
 from gearcad.errors import DesignError
 from gearcad.geometry.chain import compute_profiles
@@ -49,6 +51,30 @@ def test_volumes_match_independent_areas(small):
         assert is_valid(p.shape)
         assert count_solids(p.shape) == p.expected_solids
         assert p.sketch_deviation <= 1e-4 * d.module
+
+
+@pytest.mark.parametrize("kind", ["cup", "hat"])
+def test_design_volumes_of_gearcad_check(small, kind):
+    """`gearcad check`'s volumes from the profiles (gearcad.checks.folder) hold the B-rep within their bound, and
+    the bound is tight enough to see a part 1e-4 wider."""
+    from gearcad.cad import build_drive
+    from gearcad.cad.solids import volume
+    from gearcad.checks.folder import design_volumes
+
+    d, ps, parts = small
+    if kind == "hat":
+        d = replace(d, flexspline=replace(d.flexspline, type="hat"))
+        ps = compute_profiles(d)
+        parts = build_drive(ps)
+    expected = design_volumes(d, ps)
+    assert set(expected) == {"flexspline", "rigid_spline", "pinion_cutter"}
+    for p in parts:
+        if p.name in expected:
+            e = expected[p.name]
+            e.check(p.name, volume(p.shape))
+            assert e.tolerance_mm3 < 1e-4 * e.volume_mm3, p.name
+            with pytest.raises(CheckError, match=f"{p.name}: volume .* differs from the design's"):
+                e.check(p.name, volume(p.shape) * (1 + 1e-4))
 
 
 def test_flexspline_volume_is_rim_plus_revolved_cup(small):

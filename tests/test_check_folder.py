@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from gearcad.checks import CheckError
-from gearcad.checks.folder import dxf_loops, read_checked, vertices_on_outline
+from gearcad.checks.folder import FolderVolumes, design_volumes, dxf_loops, read_checked, vertices_on_outline
 
 
 def _square_dxf(path, drop: bool = False):
@@ -58,3 +58,21 @@ def test_vertices_on_the_outline_and_a_shifted_one(tmp_path):
     verts[10, :2] *= 1.0 + 0.2 / np.hypot(*verts[10, :2])  # control: 0.2 mm outward
     with pytest.raises(CheckError, match=r"m: a mesh vertex at .* is 0\.1\d+ mm off"):
         vertices_on_outline("m", verts, [outline, *circles], (0.5, np.inf), (-1, 2), 1e-3)
+
+
+def test_report_volumes_are_checked_against_the_designs(default_profiles):
+    """report.json's part volumes must agree with those recomputed from the profiles (the wave generator's and
+    the deformed rim's are taken from the report: nothing to recompute them from)."""
+    d = default_profiles.design
+    expected = design_volumes(d, default_profiles)
+    rep = {"parts": {n: {"volume_mm3": e.volume_mm3} for n, e in expected.items()} | {
+        "wave_generator": {"volume_mm3": 1234.5}}, "deformed": {"volume_mm3": 99.0}}
+    volumes = FolderVolumes(expected, {n: p["volume_mm3"] for n, p in rep["parts"].items()}
+                            | {"flexspline_deformed": 99.0})
+    volumes.check_report("report.json")
+    assert volumes.volume("rigid_spline", "wave_generator") == expected["rigid_spline"].volume_mm3 + 1234.5
+    assert volumes.source("wave_generator") == "report.json's B-rep volume"
+    bad = FolderVolumes(expected, volumes.reported | {"pinion_cutter": expected["pinion_cutter"].volume_mm3 * 1.001})
+    with pytest.raises(CheckError, match=r"report.json: parts.pinion_cutter.volume_mm3: volume .* differs from the "
+                                         r"design's"):
+        bad.check_report("report.json")

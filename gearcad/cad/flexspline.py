@@ -33,7 +33,7 @@ from gearcad.cad.sectors import face_wires, split_toothed_faces
 from gearcad.cad.sketch import circle_curve, clearance_profile, closed_wire, planar_face, sketch_profile, toothed_wire
 from gearcad.cad.solids import cut_all, extrude, hole_circles, sub_shapes, volume
 from gearcad.design import DriveDesign
-from gearcad.dimensions import FlexsplineDims
+from gearcad.dimensions import HAT_FLANGE_RING_WIDTH, FlexsplineDims
 from gearcad.errors import GeometryError
 from gearcad.geometry.curves import Profile
 
@@ -196,7 +196,7 @@ def build_flexspline(design: DriveDesign, profile: Profile) -> DrivePart:
     rim_face = planar_face(toothed_wire(sk), sk.counter_clockwise, [(closed_wire([bore]), True)])
     z_rim = dims.length - dims.face_width
     rim = extrude(rim_face, z_rim, dims.face_width)
-    ring_width = 0.1 * d
+    ring_width = HAT_FLANGE_RING_WIDTH * d
     flex = split_toothed_faces(_attach_rim(_cup_solid(dims, ring_width), rim, z_rim, dims.rim_bore_radius,
                                            dims.wall_outer_radius), "flexspline")
     info = {

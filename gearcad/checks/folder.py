@@ -13,6 +13,10 @@ that cannot be read is a :class:`~gearcad.errors.CheckError` naming it.
 * :func:`vertices_on_outline`: every STL/3MF vertex of a toothed part from its
   root region outward (over the toothed face width) lies on the DXF's loops
   within the mesh chord tolerance (a vertex moved by 0.2 mm is 0.2 mm off).
+* :func:`design_volumes`: the volumes the files must hold, recomputed from the design's 2D profiles
+  (the chain run again, the tooth outlines' areas by the shoelace formula, the cup by Pappus), with
+  the bound the B-rep's sketch approximation allows; report.json's figures are checked against them,
+  never used as the expectation.
 
 Units: mm.
 """
@@ -21,6 +25,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -28,11 +33,138 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from gearcad.checks import CheckError, require
+from gearcad.checks.limits import STEP_REL_VOLUME
+from gearcad.design import DriveDesign
+from gearcad.dimensions import HAT_FLANGE_RING_WIDTH
+from gearcad.geometry.chain import ProfileSet, compute_profiles
+from gearcad.geometry.curves import Profile, offset_profile, rotate
 
-__all__ = ["dxf_loops", "read_checked", "vertices_on_outline"]
+__all__ = ["ExpectedVolume", "FolderVolumes", "design_volumes", "dxf_loops", "read_checked", "vertices_on_outline"]
 
 T = TypeVar("T")
 JOIN = 1e-6  # mm: DXF entity ends that belong together (the writer writes shared end points)
+
+
+@dataclass(frozen=True)
+class ExpectedVolume:
+    """A part's volume from the design's profiles (mm^3) and how far its B-rep may be off it (mm^3).
+
+    ``tolerance`` is the toothed outline's perimeter times the sketch tolerance times the toothed
+    width (the B-rep's curves lie within the sketch tolerance of the profile), plus 1e-9 relative.
+    """
+
+    volume_mm3: float
+    tolerance_mm3: float
+
+    def check(self, name: str, volume: float) -> None:
+        off = volume - self.volume_mm3
+        require(abs(off) <= self.tolerance_mm3,
+                f"{name}: volume {volume:.6f} mm^3 differs from the design's {self.volume_mm3:.6f} mm^3 by "
+                f"{off:+.6f} mm^3 (allowed {self.tolerance_mm3:.6f}; recomputed from the profiles)")
+
+
+def _toothed_area(profile: Profile, teeth: int, clearance: float) -> tuple[float, float]:
+    """Area inside a toothed outline and its perimeter (mm^2, mm): ``teeth`` copies of the profile, offset
+    ``clearance`` mm into the material as the parts are (the print clearance), densely sampled (shoelace)."""
+    prof = offset_profile(profile, -clearance) if clearance else profile
+    pts = prof.sample(6000).points[:-1]
+    ring = np.vstack([rotate(pts, -k * 2 * math.pi / teeth) for k in range(teeth)])
+    x, y = ring[:, 0], ring[:, 1]
+    area = 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+    perimeter = float(np.sum(np.linalg.norm(np.roll(ring, -1, axis=0) - ring, axis=1)))
+    return area, perimeter
+
+
+def _revolved(points: list[tuple[float, float]]) -> float:
+    """Volume of the closed (r, z) polygon revolved about the axis (Pappus: 2 pi r_centroid A), mm^3."""
+    r, z = np.array(points).T
+    cross = r * np.roll(z, -1) - np.roll(r, -1) * z
+    area = 0.5 * cross.sum()
+    r_bar = float(((r + np.roll(r, -1)) * cross).sum() / (6.0 * area))
+    return 2.0 * math.pi * r_bar * abs(float(area))
+
+
+def _cup_volume(design: DriveDesign) -> float:
+    """The flexspline below its rim: the revolved (r, z) section, its fillet spandrel, less the bolt holes."""
+    f = design.dimensions.flexspline
+    rb, ro, top, td, tb = f.rim_bore_radius, f.wall_outer_radius, f.length - f.face_width, f.diaphragm_thickness, \
+        f.boss_thickness
+    spandrel = f.diaphragm_fillet ** 2 * (1 - math.pi / 4)
+    from_corner = f.diaphragm_fillet * (10 - 3 * math.pi) / (12 - 3 * math.pi)  # its centroid off the wall
+    if f.type == "cup":
+        rh, rs = f.bore_diameter / 2, f.boss_diameter / 2
+        section = [(rh, 0.0), (ro, 0.0), (ro, top), (rb, top), (rb, td), (rs, td), (rs, tb), (rh, tb)]
+        fillet_radius = rb - from_corner
+    else:
+        rf = f.boss_diameter / 2
+        rring = rf - HAT_FLANGE_RING_WIDTH * 2 * design.flexspline_pitch_radius
+        section = [(rb, 0.0), (rf, 0.0), (rf, tb), (rring, tb), (rring, td), (ro, td), (ro, top), (rb, top)]
+        fillet_radius = ro + from_corner
+    holes = f.bolt_holes * math.pi * (f.bolt_hole_diameter / 2) ** 2 * tb
+    return _revolved(section) + 2 * math.pi * fillet_radius * spandrel - holes
+
+
+def design_volumes(design: DriveDesign, ps: ProfileSet) -> dict[str, ExpectedVolume]:
+    """The volumes of the flexspline, rigid spline and cutter from the design's profiles (mm^3).
+
+    The wave generator is not among them (its shape is not a tooth profile); its files are checked
+    against report.json's B-rep volume.
+    """
+    rel = 1e-9
+    tol = design.export.sketch_tolerance * design.module
+    f, rg, cu = design.dimensions.flexspline, design.dimensions.rigid, design.dimensions.cutter
+    out: dict[str, ExpectedVolume] = {}
+    area, perimeter = _toothed_area(ps.flexspline, design.z_f, f.print_clearance)
+    rim = (area - math.pi * f.rim_bore_radius ** 2) * f.face_width
+    volume = rim + _cup_volume(design)
+    out["flexspline"] = ExpectedVolume(volume, perimeter * tol * f.face_width + rel * volume)
+    space = ps.rigid_fitted if rg.profile == "fitted" else ps.rigid_theoretical
+    area, perimeter = _toothed_area(space, design.z_c, rg.print_clearance)
+    volume = (math.pi * (rg.outer_diameter / 2) ** 2 - area
+              - rg.bolt_holes * math.pi * (rg.bolt_hole_diameter / 2) ** 2) * rg.width
+    out["rigid_spline"] = ExpectedVolume(volume, perimeter * tol * rg.width + rel * volume)
+    area, perimeter = _toothed_area(ps.cutter, design.cutter_teeth, cu.print_clearance)
+    volume = (area - math.pi * (cu.bore_diameter / 2) ** 2) * cu.face_width
+    out["pinion_cutter"] = ExpectedVolume(volume, perimeter * tol * cu.face_width + rel * volume)
+    return out
+
+
+@dataclass(frozen=True)
+class FolderVolumes:
+    """The volume each part's files must hold in ``gearcad check``.
+
+    Recomputed from the design's profiles (:func:`design_volumes`) where that can be done; the others
+    (the wave generator, the deformed flexspline) take report.json's B-rep volume, held to STEP_REL_VOLUME.
+    """
+
+    expected: dict[str, ExpectedVolume]
+    reported: dict[str, float]
+
+    @classmethod
+    def of(cls, design: DriveDesign, report: dict[str, Any]) -> FolderVolumes:
+        """The chain run again for ``design`` (the allowance searched again where it is ``auto``)."""
+        reported = {name: float(part["volume_mm3"]) for name, part in report["parts"].items()}
+        if "volume_mm3" in report.get("deformed", {}):
+            reported["flexspline_deformed"] = float(report["deformed"]["volume_mm3"])
+        return cls(design_volumes(design, compute_profiles(design)), reported)
+
+    def volume(self, *names: str) -> float:
+        """The volume of these parts together (mm^3)."""
+        return sum(self.expected[n].volume_mm3 if n in self.expected else self.reported[n] for n in names)
+
+    def source(self, name: str) -> str:
+        """Where :meth:`volume` of ``name`` comes from, for messages."""
+        return "the design's volume (from its profiles)" if name in self.expected else "report.json's B-rep volume"
+
+    def tolerance(self, *names: str) -> float:
+        """How far a STEP file of these parts together may be off :meth:`volume` (mm^3)."""
+        return sum(self.expected[n].tolerance_mm3 if n in self.expected else STEP_REL_VOLUME * self.reported[n]
+                   for n in names)
+
+    def check_report(self, path: Path) -> None:
+        """report.json's part volumes agree with the design's (an edited report is caught as well)."""
+        for name, exp in self.expected.items():
+            exp.check(f"{path}: parts.{name}.volume_mm3", self.reported[name])
 
 
 def read_checked(path: Path, what: str, reader: Callable[[], T]) -> T:

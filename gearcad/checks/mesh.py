@@ -65,8 +65,10 @@ def read_3mf(path: Path) -> tuple[str, np.ndarray, np.ndarray]:
     return names[0].decode("utf-8"), verts, tris
 
 
-def check_mesh(name: str, mesh, brep_volume: float, per_solid: bool = False) -> dict[str, Any]:
-    """Watertight, consistent winding, a volume, and the volume within 0.5 % of the B-rep's.
+def check_mesh(name: str, mesh, brep_volume: float, per_solid: bool = False, reference: str = "the B-rep"
+               ) -> dict[str, Any]:
+    """Watertight, consistent winding, a volume, and the volume within 0.5 % of the B-rep's (``reference`` names
+    where ``brep_volume`` comes from in the message).
 
     ``per_solid``: the mesh holds several touching solids whose shared surfaces
     merge vertices, so only the volume is checked here; the topology is checked
@@ -82,7 +84,7 @@ def check_mesh(name: str, mesh, brep_volume: float, per_solid: bool = False) -> 
         require(watertight, f"{name}: the mesh is not watertight")
         require(winding, f"{name}: the mesh winding is not consistent")
         require(is_volume, f"{name}: the mesh does not bound a volume")
-    require(abs(rel) <= MESH_REL_VOLUME, f"{name}: mesh volume differs from the B-rep by {rel:+.3%}")
+    require(abs(rel) <= MESH_REL_VOLUME, f"{name}: mesh volume differs from {reference} by {rel:+.3%}")
     return {"triangles": int(len(mesh.faces)), "watertight": watertight, "winding_consistent": winding,
             "is_volume": is_volume, "volume_rel_error": rel}
 

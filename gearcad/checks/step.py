@@ -22,7 +22,6 @@ callers). The workers import OCP only, not build123d (seconds per worker).
 from __future__ import annotations
 
 import json
-import math
 import subprocess
 import sys
 from collections.abc import Callable, Sequence
@@ -211,12 +210,14 @@ def reimport_all(paths: list[Path], workers: int, structure: Sequence[Path] = ()
 
 
 def check_step(name: str, summary: dict[str, Any], volume: float, solids: int, label: str | None = None,
-               children: list[str] | None = None) -> None:
-    """Compare a re-imported STEP file with the solid that was written."""
+               children: list[str] | None = None, volume_tolerance: float | None = None) -> None:
+    """Compare a re-imported STEP file with the solid that was written (``volume_tolerance``: mm^3, default
+    STEP_REL_VOLUME of ``volume``; larger where ``volume`` comes from the profiles, not the B-rep)."""
     require(summary["valid"], f"{name}: the re-imported STEP shape is not valid")
     require(summary["solids"] == solids, f"{name}: STEP holds {summary['solids']} solids, expected {solids}")
-    require(math.isclose(summary["volume_mm3"], volume, rel_tol=STEP_REL_VOLUME),
-            f"{name}: STEP volume {summary['volume_mm3']:.6f} != {volume:.6f} mm^3")
+    allowed = STEP_REL_VOLUME * abs(volume) if volume_tolerance is None else volume_tolerance
+    require(abs(summary["volume_mm3"] - volume) <= allowed,
+            f"{name}: STEP volume {summary['volume_mm3']:.6f} != {volume:.6f} mm^3 (allowed {allowed:.6f})")
     if label is not None:
         require(summary["label"] == label, f"{name}: STEP name {summary['label']!r}, expected {label!r}")
     if children is not None:
