@@ -12,6 +12,8 @@ import shapely
 from shapely.geometry import Point, Polygon
 
 from gearcad.geometry.curves import Profile, rotate
+from gearcad.geometry.kinematics import deformation_for_design, tooth_phase, tooth_poses
+from gearcad.geometry.meshing import CupSections
 
 
 def _disc(radius: float, n: int = 20000) -> Polygon:
@@ -85,3 +87,50 @@ def tooth_polygon(full_tooth: np.ndarray, pitch_angle: float, copies: int, r_inn
 
 def point(p) -> Point:
     return Point(float(p[0]), float(p[1]))
+
+
+def ring_polygon(space: np.ndarray, z: int, r_back: float) -> Polygon:
+    """The whole rigid spline as one polygon: ``z`` copies of the tooth-space outline inside a circle ``r_back``."""
+    pitch = 2 * np.pi / z
+    inner = np.vstack([rotate(space[:-1], -k * pitch) for k in range(z)])
+    t = np.linspace(0.0, 2 * np.pi, 8 * z, endpoint=False)
+    return Polygon(np.column_stack([r_back * np.cos(t), r_back * np.sin(t)]), [inner])
+
+
+def mesh_clearances(design, flexspline: Profile, rigid: Profile, omegas: np.ndarray, erode: float,
+                    near: float) -> dict:
+    """Every flexspline tooth placed against the whole rigid spline by polygons, without the meshing analysis.
+
+    Each tooth (closed over the rim below its root) is placed by the wave generator's tooth poses in
+    the rear, middle and front cup sections at each angle of ``omegas``. Returns, per angle, the largest
+    overlap area of a tooth eroded by ``erode`` mm with the rigid material (0 unless some tooth
+    penetrates deeper than that, mm^2) and the number of teeth within ``near`` mm of it (any section).
+    """
+    tooth = flexspline.sample(600).points
+    r_tooth = np.hypot(*tooth.T)
+    depth = 2.0 * float(np.ptp(r_tooth))
+    tooth = np.vstack([tooth, tooth[-1] * (1 - depth / r_tooth[-1]), tooth[0] * (1 - depth / r_tooth[0])])
+    space = rigid.sample(600).points
+    r_space = np.hypot(*space.T)
+    ring = ring_polygon(space, design.z_c, float(r_space.max()) + 3.0 * design.module)
+    shapely.prepare(ring)
+    base = deformation_for_design(design, design.wave_generator.deformation)
+    fd = design.dimensions.flexspline
+    overlap = np.zeros(len(omegas))
+    close = np.zeros((len(omegas), design.z_f), dtype=bool)
+    teeth = np.arange(design.z_f)
+    for section in CupSections(fd.length, fd.face_width).sections():
+        deformation = base.scaled(section.scale)
+        for a, omega in enumerate(omegas):
+            poses = tooth_poses(deformation, tooth_phase(omega, teeth, design.z_f, design.z_c),
+                                np.full(len(teeth), omega), 0.0)
+            placed = poses.apply(tooth)
+            reach = np.hypot(placed[..., 0], placed[..., 1]).max(axis=1) > r_space.min() - near
+            idx = np.nonzero(reach)[0]
+            polys = shapely.polygons(placed[idx])
+            close[a, idx] |= shapely.dwithin(ring, polys, near)
+            eroded = shapely.buffer(polys[shapely.intersects(ring, polys)], -erode)
+            hit = eroded[shapely.intersects(ring, eroded)]
+            if len(hit):
+                overlap[a] = max(overlap[a], float(shapely.area(shapely.intersection(hit, ring)).max()))
+    return {"overlap_mm2": overlap, "teeth_within": close.sum(axis=1)}

@@ -22,6 +22,7 @@ import numpy as np
 
 from gearcad.config import design_from_dict
 from gearcad.design import DriveDesign
+from gearcad.errors import DesignError
 from gearcad.geometry.curves import Profile, self_intersections
 
 SWEEP_SEED = int(os.environ.get("GEARCAD_SWEEP_SEED") or secrets.randbelow(2**31))
@@ -105,6 +106,13 @@ def random_case(seed: int, index: int, allowance: float | str = 0.01, angles: in
     if ctc:
         tables["flexspline_ctc"] = ctc_centres(alpha)
     return SweepCase(seed, index, tables)
+
+
+def check_design_error(err: DesignError) -> None:
+    """An input error names its config keys and no NaN."""
+    msg = str(err)
+    assert err.keys and all("." in k for k in err.keys), msg
+    assert "nan" not in msg.lower(), msg
 
 
 def profile_gaps(segments, scale: float) -> list[tuple[str, str, float]]:

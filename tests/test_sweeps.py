@@ -13,13 +13,15 @@ import copy
 import itertools
 from dataclasses import replace
 
+import numpy as np
 import pytest
 
 from gearcad.design import DriveDesign, DriveInputs, FlexsplineInputs, HobInputs, RigidInputs
 from gearcad.errors import DesignError
 from gearcad.geometry.chain import compute_profiles
 from gearcad.geometry.curves import Profile
-from tests.sweeps import SWEEP_SEED, SweepCase, check_chain, check_profile, heights, random_case
+from tests.oracles import mesh_clearances
+from tests.sweeps import SWEEP_SEED, SweepCase, check_chain, check_design_error, check_profile, heights, random_case
 
 # Random designs per run, and the largest fraction of them that may be input errors. The generator's
 # ranges give about 15% (measured over seeds 1-3, 220 designs): kappa below cos(pressure angle) (no
@@ -27,6 +29,11 @@ from tests.sweeps import SWEEP_SEED, SweepCase, check_chain, check_profile, heig
 # deviations above that at 40 designs.
 RANDOM_DESIGNS = 40
 MAX_ERROR_FRACTION = 0.35
+# Designs whose automatic flank allowance is checked against the polygon oracle (drawn until this many are
+# valid, at most three times as many), at this many meshing angles, and the oracle's angles between them.
+MESHING_DESIGNS = 4
+MESHING_ANGLES = 24
+ORACLE_ANGLES = 8
 
 
 def run_case(module, z_f, dz, alpha, scaled=True):
@@ -46,13 +53,6 @@ def run_case(module, z_f, dz, alpha, scaled=True):
         return "error", str(err)
     check_chain(ps)
     return "ok", ps
-
-
-def check_design_error(err: DesignError) -> None:
-    """An input error names its config keys and no NaN."""
-    msg = str(err)
-    assert err.keys and all("." in k for k in err.keys), msg
-    assert "nan" not in msg.lower(), msg
 
 
 GRID = list(itertools.product([0.1, 0.5, 2.0], [60, 200, 320], [2, 4], [15.0, 20.0, 27.0, 35.0]))
@@ -104,6 +104,65 @@ def test_sweep_cases_are_seeded():
     assert random_case(8, 3).tables != a.tables
     # the printed tables rebuild the same design
     assert SweepCase(7, 3, copy.deepcopy(a.tables)).design() == a.design()
+
+
+def check_meshing(ps) -> dict:
+    """After the flank allowance, no tooth overlaps the fitted rigid spline and the tightest one touches it.
+
+    The oracle (tests/oracles.py) places every tooth against the whole rigid spline as polygons in the
+    three cup sections: at ORACLE_ANGLES angles between the analysis's, no tooth eroded by
+    meshing.interference_tolerance meets the rigid material; at the analysis's tightest angle some tooth
+    lies within the backlash the allowance left (meshing.allowance_margin, a normal distance at most the
+    circumferential one, 2/z_c for the radius) plus that tolerance.
+    """
+    d = ps.design
+    m, mi = d.module, d.meshing
+    cycle = 2 * np.pi / d.z_c
+    between = (np.arange(ORACLE_ANGLES) + 0.5) * cycle / ORACLE_ANGLES + 0.5 * cycle / mi.angles
+    tol = mi.interference_tolerance * m
+    far = mesh_clearances(d, ps.flexspline, ps.rigid_fitted, between, tol, tol)
+    assert far["overlap_mm2"].max() == 0.0, f"overlap {far['overlap_mm2'].max():.3e} mm^2 between the analysed angles"
+    at = ps.meshing.tightest.min_backlash_at
+    near = mi.allowance_margin * m * (1 + 2 / d.z_c) + 2 * tol
+    tight = mesh_clearances(d, ps.flexspline, ps.rigid_fitted, np.array([at.omega]), tol, near)
+    assert tight["teeth_within"][0] >= 1, f"no tooth within {near:.2e} mm at the tightest angle"
+    return {"far": far, "tight": tight}
+
+
+def test_random_designs_are_interference_free_after_the_allowance():
+    """Seeded random designs with rigid.flank_allowance = "auto": the polygon oracle agrees with the search."""
+    failures, errors, valid = [], [], 0
+    for index in range(1000, 1000 + 3 * MESHING_DESIGNS):
+        case = random_case(SWEEP_SEED, index, allowance="auto", angles=MESHING_ANGLES)
+        try:
+            ps = compute_profiles(case.design())
+        except DesignError as err:
+            check_design_error(err)
+            errors.append(f"{case.index}: {err}")
+            continue
+        try:
+            check_meshing(ps)
+        except AssertionError as broken:
+            failures.append(f"{case}\n-> {broken}")
+        valid += 1
+        if valid == MESHING_DESIGNS:
+            break
+    assert not failures, "\n\n".join(failures)
+    assert valid == MESHING_DESIGNS, f"GEARCAD_SWEEP_SEED={SWEEP_SEED}: only {valid} valid designs:\n" + "\n".join(
+        errors)
+
+
+def test_meshing_oracle_catches_overlap_and_lost_contact(default_profiles):
+    """Controls: 0.003 m less allowance than the search found overlaps between the analysed angles; 0.05 m more
+    leaves no tooth near the rigid spline at the tightest angle."""
+    ps = default_profiles
+    d = ps.design
+    found = ps.flank_allowance.value
+    for delta, match in ((-0.003, "overlap"), (0.05, "no tooth within")):
+        other = compute_profiles(replace(d, rigid=replace(d.rigid, flank_allowance=found + delta)))
+        other.__dict__["meshing"] = ps.meshing  # the tightest angle of the design the search accepted
+        with pytest.raises(AssertionError, match=match):
+            check_meshing(other)
 
 
 # --- the chain defects the sweeps found: each now an input error naming its keys -------------------------
