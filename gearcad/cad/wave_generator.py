@@ -61,8 +61,19 @@ __all__ = ["bearing_contours", "build_wave_generator"]
 COLOR = (0.25, 0.45, 0.75)
 # the cam/hub in the part colour, the bearing races in two steel greys
 CHILD_COLORS = {"hub": COLOR, "inner_race": (0.62, 0.64, 0.68), "outer_race": (0.52, 0.54, 0.58)}
-GRID = 4096  # samples of the closed contours
+GRID = 4096  # samples of the closed contours (at least)
 PIECES = 8  # B-spline pieces per contour
+# The contour samples' chords stay within this fraction of the sketch tolerance of the true contour: the
+# deviation is measured against the sample polyline, so its chord error counts against the tolerance.
+CHORD_SHARE = 0.5
+
+
+def contour_samples(radius: float, tol: float) -> int:
+    """Samples of a closed contour of up to ``radius`` (mm) whose chords' sagitta R (2 pi / n)^2 / 8 stays within
+    CHORD_SHARE of ``tol`` (mm): GRID, or more for a large bore at a fine tolerance (R 115 mm at 4.7e-5 mm: the
+    4096 chords' 3.4e-5 mm sagitta left the B-splines 4.8e-5 mm off the polyline)."""
+    need = 2 * math.pi * math.sqrt(radius / (8 * CHORD_SHARE * tol))
+    return max(GRID, PIECES * math.ceil(need / PIECES))
 
 
 def bearing_contours(deformation: Deformation, scale: float, offsets: dict[str, float],
@@ -118,8 +129,9 @@ def build_wave_generator(design: DriveDesign, deformation: Deformation | None = 
     race = {"outer_race_outside": s_bore, "outer_race_bore": s_bore - g.race_thickness}
     offsets = race | {"inner_race_outside": s_bore - g.bearing_section + g.race_thickness,
                       "cam": s_bore - g.bearing_section}
-    ball = bearing_contours(model, scale(z_ball), offsets)
-    ends = [bearing_contours(model, scale(z), race) for z in (z0, z1)]
+    samples = contour_samples(g.bearing_outer_radius + model.w0, tol)
+    ball = bearing_contours(model, scale(z_ball), offsets, samples)
+    ends = [bearing_contours(model, scale(z), race, samples) for z in (z0, z1)]
     # the ball gap must absorb the outer race's tilt relative to the prismatic inner race
     gap = np.min([np.linalg.norm(e["outer_race_bore"] - ball["inner_race_outside"], axis=1) for e in ends])
     if not gap > 0.1 * (g.bearing_section - 2 * g.race_thickness):
