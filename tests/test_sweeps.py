@@ -20,6 +20,7 @@ from gearcad.design import DriveDesign, DriveInputs, FlexsplineInputs, HobInputs
 from gearcad.errors import DesignError
 from gearcad.geometry.chain import compute_profiles
 from gearcad.geometry.curves import Profile
+from gearcad.geometry.meshing import analyse_drive
 from tests.oracles import mesh_clearances
 from tests.sweeps import SWEEP_SEED, SweepCase, check_chain, check_design_error, check_profile, heights, random_case
 
@@ -112,8 +113,9 @@ def check_meshing(ps) -> dict:
     The oracle (tests/oracles.py) places every tooth against the whole rigid spline as polygons in the
     three cup sections: at ORACLE_ANGLES angles between the analysis's, no tooth eroded by
     meshing.interference_tolerance meets the rigid material; at the analysis's tightest angle some tooth
-    lies within the backlash the allowance left (meshing.allowance_margin, a normal distance at most the
-    circumferential one, 2/z_c for the radius) plus that tolerance.
+    lies within the smallest backlash the analysis found (meshing.allowance_margin where the search moved
+    the flanks, more where even no allowance leaves more; a normal distance at most the circumferential
+    one, 2/z_c for the radius) plus that tolerance.
     """
     d = ps.design
     m, mi = d.module, d.meshing
@@ -122,8 +124,10 @@ def check_meshing(ps) -> dict:
     tol = mi.interference_tolerance * m
     far = mesh_clearances(d, ps.flexspline, ps.rigid_fitted, between, tol, tol)
     assert far["overlap_mm2"].max() == 0.0, f"overlap {far['overlap_mm2'].max():.3e} mm^2 between the analysed angles"
-    at = ps.meshing.tightest.min_backlash_at
-    near = mi.allowance_margin * m * (1 + 2 / d.z_c) + 2 * tol
+    # the allowance shapes the fitted rigid spline, whichever one meshing.rigid_profile analyses
+    an = ps.meshing if mi.rigid_profile == "fitted" else analyse_drive(d, ps.flexspline, ps.rigid_fitted)
+    at = an.tightest.min_backlash_at
+    near = max(an.min_backlash, 0.0) * (1 + 2 / d.z_c) + 2 * tol
     tight = mesh_clearances(d, ps.flexspline, ps.rigid_fitted, np.array([at.omega]), tol, near)
     assert tight["teeth_within"][0] >= 1, f"no tooth within {near:.2e} mm at the tightest angle"
     return {"far": far, "tight": tight}
