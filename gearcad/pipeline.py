@@ -34,6 +34,7 @@ from gearcad.checks.verdicts import require_profile_self_checks, sketch_within, 
 from gearcad.config import design_from_dict
 from gearcad.design import DriveDesign
 from gearcad.geometry.chain import ProfileSet, compute_profiles
+from gearcad.geometry.kinematics import design_deformation_model
 from gearcad.geometry.roots import RootCurvature, check_root_curvature, root_curvatures
 from gearcad.output import OutputLayout, staged_output, write_json
 from gearcad.printing.checks import PrinterReport
@@ -710,6 +711,10 @@ def build_report(ctx: BuildContext) -> dict[str, Any]:
     rep: dict[str, Any] = {"gearcad_version": __version__, "name": ctx.meta.get("name", ""),
                            "description": ctx.meta.get("description", ""),
                            **profile_report(ctx.require_profiles(), ctx.roots)}
+    wg = ctx.design.wave_generator
+    rep["wave_generator"] = {"type": wg.type, "deformation_model": design_deformation_model(ctx.design)}
+    if wg.type == "ball_bearing":
+        rep["wave_generator"]["ball_bearing"] = ctx.design.ball_bearing.summary()
     if ctx.meshing is not None:
         rep["meshing"] = ctx.meshing
     if ctx.rating is not None:

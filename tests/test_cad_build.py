@@ -97,7 +97,8 @@ def test_assembly_names_and_colours(built):
         assert volume(c) == pytest.approx(rep["parts"][name]["volume_mm3"], rel=1e-6), name
         assert count_solids(c) == rep["parts"][name]["solids"]
     wg = {c.label: c for c in children["wave_generator"].children}
-    assert sorted(wg) == ["hub", "inner_race", "outer_race"]
+    balls = rep["wave_generator"]["ball_bearing"]["ball_count"]
+    assert sorted(wg) == ["hub", "inner_race", "outer_race"] + [f"ball_{i + 1:02d}" for i in range(balls)]
     assert tuple(wg["inner_race"].color)[:3] != tuple(wg["hub"].color)[:3]
     assert sum(volume(c) for c in wg.values()) == pytest.approx(rep["parts"]["wave_generator"]["volume_mm3"], rel=1e-6)
 
@@ -124,6 +125,42 @@ def test_every_file_reads_back(built):
     radii = {round(e.dxf.radius, 6) for e in dxf.modelspace().query("ARC")}
     fit = rep["rigid_fit"]
     assert round(fit["tip_arc"]["radius_mm"], 6) in radii or any(abs(r - fit["tip_arc"]["radius_mm"]) < 1e-6 for r in radii)
+
+
+def test_balls_read_back_from_step_and_stl(built):
+    """The ball solids counted in the written files, and their diameter: STEP (OCC's reader: solids bounded by one
+    spherical face, its radius) and STL (trimesh: connected pieces of the mesh shaped like a ball of that size)."""
+    import numpy as np
+    from OCP.BRepAdaptor import BRepAdaptor_Surface
+    from OCP.GeomAbs import GeomAbs_Sphere
+    from OCP.TopAbs import TopAbs_FACE, TopAbs_SOLID
+
+    from gearcad.cad.solids import sub_shapes
+    from gearcad.checks.step import read_step
+
+    a, _ = built
+    rep = json.loads((a / "report.json").read_text(encoding="utf-8"))
+    bb = rep["wave_generator"]["ball_bearing"]
+    n, d = bb["ball_count"], bb["ball_diameter_mm"]
+    assert rep["wave_generator"]["type"] == "ball_bearing" and rep["wave_generator"]["deformation_model"] == "cosine"
+    assert n >= 20 and d == 1.5  # the small drive's 1.2 mm race gap takes 1.5 mm balls
+    shape, _, names = read_step(str(a / "step" / "wave_generator.step"))
+    solids = sub_shapes(shape, TopAbs_SOLID)
+    radii = []
+    for solid in solids:
+        faces = sub_shapes(solid, TopAbs_FACE)
+        surf = BRepAdaptor_Surface(faces[0])
+        if len(faces) == 1 and surf.GetType() == GeomAbs_Sphere:
+            radii.append(surf.Sphere().Radius())
+    assert len(solids) == 3 + n and len(radii) == n
+    assert np.allclose(2 * np.array(radii), d, atol=1e-9)
+    assert sum(name.startswith("ball_") for name in names) == n
+    mesh = trimesh.load(a / "stl" / "wave_generator.stl", force="mesh")
+    pieces = mesh.split(only_watertight=False)
+    tol = rep["export"]["stl_linear_tolerance_mm"]
+    ball_volume = np.pi * d**3 / 6
+    balls = [p for p in pieces if np.all(np.abs(p.extents - d) <= 2 * tol) and abs(p.volume / ball_volume - 1) < 0.02]
+    assert len(pieces) == 3 + n and len(balls) == n  # hub, races: the other three pieces
 
 
 FREECAD_SCRIPT = """

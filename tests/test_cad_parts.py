@@ -114,7 +114,15 @@ def test_wave_generator_deforms_the_bore(small):
     for end, s in (("rear", s_rear), ("front", s_front)):
         assert info["outer_race_major_axis_mm"][end] == pytest.approx(2 * (r_b + s * d.w0), abs=1e-9)
         assert info["outer_race_minor_axis_mm"][end] == pytest.approx(2 * (r_b - s * d.w0), abs=1e-9)
-    assert parts.wave_generator.expected_solids == 3
+    assert parts.wave_generator.expected_solids == 3 + d.ball_bearing.ball_count
+
+
+def _segment(r: float, depth: float) -> tuple[float, float]:
+    """Area of the circular segment of radius ``r`` and height ``depth``, and its centroid's distance from the
+    circle's centre."""
+    alpha = math.acos((r - depth) / r)
+    area = r * r * (alpha - math.sin(alpha) * math.cos(alpha))
+    return area, 2 * r * math.sin(alpha) ** 3 / (3 * (alpha - math.sin(alpha) * math.cos(alpha)))
 
 
 @pytest.mark.parametrize("model", ["cosine", "elliptical"])
@@ -123,19 +131,26 @@ def test_wave_generator_volumes_keep_the_section_areas(small, model):
 
     The neutral line keeps its length 2 pi r_m, so each race (a band of offsets) keeps its undeformed annulus
     area, coned or not (to the first-order inextensibility of the cosine model: P is measured); the hub is the
-    cam (offset of the ball-plane neutral line) minus its bore.
+    cam (offset of the ball-plane neutral line) minus its bore. The grooves (Pappus for offset sweeps): a
+    circular segment of area S swept along the offsets of the ball-plane neutral line removes S (P + 2 pi h_c),
+    h_c its centroid's offset. The outer race's bore is ruled from each end section to the ball plane's section
+    at the groove's edges (areas of ruled sections are quadratic along Z: Simpson is exact). Balls: 4/3 pi R^3.
     """
     from gearcad.cad.solids import is_valid, volume
     from gearcad.cad.wave_generator import build_wave_generator
     from gearcad.geometry.kinematics import deformation_for_design
 
     d, _, _ = small
-    g = d.dimensions.wave_generator
+    g, lay = d.dimensions.wave_generator, d.ball_bearing
     wg = build_wave_generator(d, deformation_for_design(d, model))
     r_o, t, h = g.bearing_outer_radius, g.race_thickness, g.bearing_section
     dm = deformation_for_design(d, model)
     phi = np.linspace(0, 2 * np.pi, 20000, endpoint=False)
-    lines = {k: dm.scaled(v).state(phi).points for k, v in wg.info["deformation_scale"].items()}
+    lines = {k: dm.scaled(v).state(phi) for k, v in wg.info["deformation_scale"].items()}
+
+    def offset(state, a):  # the closed curve at normal offset a
+        n = state.theta + state.mu
+        return state.points + a * np.stack([-np.sin(n), np.cos(n)], axis=-1)
 
     def length(p):
         return float(np.sum(np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1)))
@@ -143,15 +158,31 @@ def test_wave_generator_volumes_keep_the_section_areas(small, model):
     def band(p, a, b):  # area between the offsets a < b of the closed curve p
         return length(p) * (b - a) + math.pi * (b**2 - a**2)
 
+    def simpson(p0, p1, span):  # volume under the ruled section areas between polygons p0 and p1
+        return span * (shoelace(p0) + 4 * shoelace(0.5 * (p0 + p1)) + shoelace(p1)) / 6
+
     s_o, s_c = r_o - dm.r_m, r_o - h - dm.r_m  # offsets of the bore and the cam from the neutral line
-    ends = [lines["rear"], lines["ball_plane"], lines["front"]]
-    area = {"outer_race": sum(w * band(p, s_o - t, s_o) for w, p in zip((1 / 6, 4 / 6, 1 / 6), ends)),
-            "inner_race": band(lines["ball_plane"], s_c, s_c + t),
-            "hub": shoelace(lines["ball_plane"]) + length(lines["ball_plane"]) * s_c + math.pi * s_c**2
-            - math.pi * (g.hub_bore_diameter / 2) ** 2}
+    ball = lines["ball_plane"].points
+    z0, z1 = wg.info["z_range_mm"]
+    zb, a, depth, r_g = wg.info["ball_plane_z_mm"], lay.groove_half_width, lay.groove_depth, lay.groove_radius
+    seg, y_c = _segment(r_g, depth)
+    outside = simpson(offset(lines["rear"], s_o), offset(lines["front"], s_o), g.width)
+    bore = {k: offset(lines[k], s_o - t) for k in ("rear", "ball_plane", "front")}
+    inside = (simpson(bore["rear"], bore["ball_plane"], zb - a - z0) + shoelace(bore["ball_plane"]) * 2 * a
+              + simpson(bore["ball_plane"], bore["front"], z1 - zb - a))
+    groove_out = seg * (length(ball) + 2 * math.pi * (s_o - t - (r_g - depth) + y_c))
+    groove_in = seg * (length(ball) + 2 * math.pi * (s_c + t + (r_g - depth) - y_c))
+    volumes = {"outer_race": outside - inside - groove_out,
+               "inner_race": band(ball, s_c, s_c + t) * g.width - groove_in,
+               "hub": (shoelace(ball) + length(ball) * s_c + math.pi * s_c**2
+                       - math.pi * (g.hub_bore_diameter / 2) ** 2) * g.width}
+    names = [c.label for c in wg.shape.children]
+    assert names[:3] == ["hub", "inner_race", "outer_race"]
+    assert names[3:] == [f"ball_{i + 1:02d}" for i in range(lay.ball_count)]
     for child in wg.shape.children:
         assert is_valid(child)
-        assert volume(child) == pytest.approx(area[child.label] * g.width, rel=1e-5), child.label
+        want = volumes.get(child.label, 4 / 3 * math.pi * (lay.ball_diameter / 2) ** 3)
+        assert volume(child) == pytest.approx(want, rel=1e-5), child.label
 
 
 def test_print_clearance_volume_change():

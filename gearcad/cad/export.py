@@ -48,7 +48,7 @@ from OCP.BRep import BRep_Builder, BRep_Tool
 from OCP.BRepAdaptor import BRepAdaptor_Surface
 from OCP.BRepMesh import BRepMesh_IncrementalMesh
 from OCP.BRepTools import BRepTools
-from OCP.GeomAbs import GeomAbs_Plane
+from OCP.GeomAbs import GeomAbs_Plane, GeomAbs_Sphere
 from OCP.IFSelect import IFSelect_ReturnStatus
 from OCP.IMeshTools import IMeshTools_MeshAlgoType, IMeshTools_Parameters
 from OCP.Interface import Interface_Static
@@ -70,8 +70,8 @@ from gearcad.errors import GeometryError
 from gearcad.output import OutputLayout
 
 __all__ = ["STEP_SCHEMAS", "STEP_TIMESTAMP", "StepLayoutError", "StepOptions", "canonical_occurrence_ids",
-           "canonical_styles", "canonicalise", "export_drive", "export_part_step", "step_bytes", "write_3mf",
-           "write_dxf", "write_step", "write_stl"]
+           "canonical_styles", "canonicalise", "degenerate_triangles", "export_drive", "export_part_step",
+           "step_bytes", "write_3mf", "write_dxf", "write_step", "write_stl"]
 
 STEP_TIMESTAMP = "2000-01-01T00:00:00"
 _UUID_NS = uuid.uuid5(uuid.NAMESPACE_URL, "https://github.com/gearcad")  # gearcad's namespace for 3MF UUIDs
@@ -393,39 +393,72 @@ def mesh(shape: Shape, linear: float, angular_rad: float) -> None:
     some narrow curved faces untriangulated. The second pass re-uses the
     edge discretisation of the first (shared edges), so the mesh stays
     watertight; the mesh checks (watertight, winding, volume, section) run on
-    every build.
+    every build. Spherical faces (the wave generator's balls) are meshed first,
+    finer (:data:`SPHERE_DEFLECTION`); instances of one ball share its mesh.
     """
     BRepTools.Clean_s(shape.wrapped)
     planar: list[TopoDS_Face] = []
     curved: list[TopoDS_Face] = []
+    spheres: dict[float, list[TopoDS_Face]] = {}
     for f in sub_shapes(shape.wrapped, TopAbs_FACE):
-        (planar if BRepAdaptor_Surface(f).GetType() == GeomAbs_Plane else curved).append(f)
-    for group, algo in ((curved, IMeshTools_MeshAlgoType.IMeshTools_MeshAlgoType_Watson),
-                        (planar, IMeshTools_MeshAlgoType.IMeshTools_MeshAlgoType_Delabella)):
+        surface = BRepAdaptor_Surface(f)
+        kind = surface.GetType()
+        if kind == GeomAbs_Sphere:
+            spheres.setdefault(surface.Sphere().Radius(), []).append(f)
+        else:
+            (planar if kind == GeomAbs_Plane else curved).append(f)
+    watson = IMeshTools_MeshAlgoType.IMeshTools_MeshAlgoType_Watson
+    groups = [(faces, watson, min(linear, r / SPHERE_DEFLECTION)) for r, faces in sorted(spheres.items())]
+    for group, algo, deflection in (*groups, (curved, watson, linear),
+                                    (planar, IMeshTools_MeshAlgoType.IMeshTools_MeshAlgoType_Delabella, linear)):
         if not group:
             continue
         params = IMeshTools_Parameters()
         params.MeshAlgo = algo
-        params.Deflection = linear
+        params.Deflection = deflection
         params.Angle = angular_rad
         params.Relative = False
         params.InParallel = False  # the other core is busy writing STEP meanwhile (export_drive)
         if not BRepMesh_IncrementalMesh(_compound(group), params).IsDone():
             raise GeometryError("meshing failed")
-    for f in planar + curved:
+    for f in planar + curved + [f for faces in spheres.values() for f in faces]:
         if BRep_Tool.Triangulation_s(f, TopLoc_Location()) is None:
             raise GeometryError("meshing left a face without triangles")
 
 
+# Balls (spherical faces) are meshed to 1/SPHERE_DEFLECTION of their radius at most: a chord deviation
+# delta leaves an inscribed sphere mesh about 1.5 delta / R short of the volume, and the mesh checks hold
+# every solid to 0.5 % (a 4 mm ball at 0.01 mm lost 0.7 %); 1/500 keeps it near 0.3 % (5000 triangles a ball).
+SPHERE_DEFLECTION = 500.0
+
+_STL_RECORD = np.dtype([("normal", "<f4", 3), ("corners", "<f4", (3, 3)), ("attribute", "<u2")])
+
+
+def degenerate_triangles(corners: np.ndarray) -> np.ndarray:
+    """Mask of the triangles (m, 3, 3) with two equal corners: OCC's mesh of a sphere has one at each pole (its
+    two seam nodes there), which bounds nothing and splits the merged mesh at the pole."""
+    c = np.asarray(corners)
+    return (np.all(c[:, 0] == c[:, 1], axis=1) | np.all(c[:, 1] == c[:, 2], axis=1)
+            | np.all(c[:, 0] == c[:, 2], axis=1))
+
+
 def write_stl(shape: Shape, path: Path, linear: float, angular_rad: float) -> int:
-    """Binary STL of ``shape``; returns the number of triangles."""
+    """Binary STL of ``shape`` without degenerate triangles (:func:`degenerate_triangles`); returns the number of
+    triangles."""
     path.parent.mkdir(parents=True, exist_ok=True)
     mesh(shape, linear, angular_rad)
     writer = StlAPI_Writer()
     writer.ASCIIMode = False
     if not writer.Write(shape.wrapped, str(path)):
         raise GeometryError(f"STL export failed: {path}")
-    return (path.stat().st_size - 84) // 50
+    data = path.read_bytes()
+    records = np.frombuffer(data, dtype=_STL_RECORD, offset=84)
+    bad = degenerate_triangles(records["corners"])
+    if bad.any():
+        keep = records[~bad]
+        path.write_bytes(data[:80] + np.uint32(len(keep)).tobytes() + keep.tobytes())
+        return len(keep)
+    return len(records)
 
 
 def write_3mf(path: Path, vertices: np.ndarray, triangles: np.ndarray, name: str) -> None:

@@ -24,11 +24,24 @@ check. The bearing follows it as a real one does:
   inner race's by up to ``w0 width / (2 L)`` at the race edges; the ball gap
   takes it up (checked).
 
-Balls are not modelled. The three solids are returned as one compound at
-their mounted position, centred on the toothed rim, each a named and coloured
-child (``hub``, ``inner_race``, ``outer_race``: sub-assemblies in STEP).
-``DrivePart.loops`` holds the ball-plane section (DXF), ``DrivePart.ruled_sections``
-the outer race's rear and front loops (the 3D check meshes those).
+The flexible ball bearing (:mod:`gearcad.geometry.ball_bearing` for its layout,
+:mod:`gearcad.cad.raceway` for its B-rep): each race carries a circular-arc
+groove of radius ``r_g = f D`` (``wave_generator.groove_conformity``), centred on
+the ball plane and following the ball track (the normal offset of the deformed
+neutral line through the middle of the race gap, at the ball plane's scale);
+the inner race's groove is in its prism, the outer race's in its coned
+bore, in the ball plane's section (see :mod:`gearcad.cad.raceway`).
+``ball_count`` balls of diameter ``D`` sit on the track, each touching both
+groove bottoms; the optional cage is a ring on the track with a
+pocket per ball. The balls rotate with the cage in the wave-generator frame;
+they are built at the wave generator's zero position.
+
+The solids are returned as one compound at their mounted position, centred on
+the toothed rim, each a named and coloured child (``hub``, ``inner_race``,
+``outer_race``, ``ball_01`` ... ``ball_NN``, ``cage``: sub-assemblies in STEP).
+``DrivePart.loops`` holds the ball-plane section (DXF: the race lands beside
+the grooves, cam and hub bore), ``DrivePart.ruled_sections`` the outer race's
+rear and front loops (the 3D check meshes those).
 
 Units: mm, rad.
 """
@@ -42,38 +55,21 @@ import numpy as np
 from build123d import Color, Compound
 
 from gearcad.cad.part import DrivePart
-from gearcad.cad.sketch import (
-    Curve2D,
-    circle_curve,
-    closed_wire,
-    curve_deviation,
-    loop_splines,
-    planar_face,
-    signed_area,
-)
-from gearcad.cad.solids import extrude, ruled_ring
+from gearcad.cad.raceway import ball_solids, cage_solid, fit_offsets, groove_band, ring_solid, ruled_band
+from gearcad.cad.sketch import Curve2D, circle_curve, closed_wire, planar_face, signed_area
+from gearcad.cad.solids import extrude
 from gearcad.design import DriveDesign
 from gearcad.errors import GeometryError
+from gearcad.geometry.ball_bearing import neutral_normals, normal_offsets
 from gearcad.geometry.kinematics import Deformation, deformation_for_design
 
 __all__ = ["bearing_contours", "build_wave_generator"]
 
 COLOR = (0.25, 0.45, 0.75)
-# the cam/hub in the part colour, the bearing races in two steel greys
-CHILD_COLORS = {"hub": COLOR, "inner_race": (0.62, 0.64, 0.68), "outer_race": (0.52, 0.54, 0.58)}
-GRID = 4096  # samples of the closed contours (at least)
-PIECES = 8  # B-spline pieces per contour
-# The contour samples' chords stay within this fraction of the sketch tolerance of the true contour: the
-# deviation is measured against the sample polyline, so its chord error counts against the tolerance.
-CHORD_SHARE = 0.5
-
-
-def contour_samples(radius: float, tol: float) -> int:
-    """Samples of a closed contour of up to ``radius`` (mm) whose chords' sagitta R (2 pi / n)^2 / 8 stays within
-    CHORD_SHARE of ``tol`` (mm): GRID, or more for a large bore at a fine tolerance (R 115 mm at 4.7e-5 mm: the
-    4096 chords' 3.4e-5 mm sagitta left the B-splines 4.8e-5 mm off the polyline)."""
-    need = 2 * math.pi * math.sqrt(radius / (8 * CHORD_SHARE * tol))
-    return max(GRID, PIECES * math.ceil(need / PIECES))
+# the cam/hub in the part colour, the bearing races in two steel greys, balls bright steel, the cage brass
+CHILD_COLORS = {"hub": COLOR, "inner_race": (0.62, 0.64, 0.68), "outer_race": (0.52, 0.54, 0.58),
+                "ball": (0.80, 0.81, 0.83), "cage": (0.80, 0.62, 0.25)}
+GRID = 4096  # samples of the closed contours (gap check)
 
 
 def bearing_contours(deformation: Deformation, scale: float, offsets: dict[str, float],
@@ -87,16 +83,8 @@ def bearing_contours(deformation: Deformation, scale: float, offsets: dict[str, 
         samples: points per contour, at equally spaced material angles from the major axis.
     """
     model = deformation if scale == 1.0 else deformation.scaled(scale)
-    state = model.state(np.linspace(0.0, 2 * math.pi, samples, endpoint=False))
-    a = state.theta + state.mu  # direction of the section normal, from +y
-    normal = np.stack([-np.sin(a), np.cos(a)], axis=-1)
-    return {k: state.points + h * normal for k, h in offsets.items()}
-
-
-def _loop(points: np.ndarray, tol: float, label: str) -> tuple[list[Curve2D], float]:
-    """A closed point loop as PIECES approximating B-splines (sharing end points) and its deviation."""
-    pieces = loop_splines(points, PIECES, tol, label)
-    return [c for c, _ in pieces], max(curve_deviation(c, pts) for c, pts in pieces)
+    phi = np.linspace(0.0, 2 * math.pi, samples, endpoint=False)
+    return {k: normal_offsets(model, phi, h) for k, h in offsets.items()}
 
 
 def _axes(contour: np.ndarray) -> tuple[float, float]:
@@ -105,7 +93,7 @@ def _axes(contour: np.ndarray) -> tuple[float, float]:
 
 
 def build_wave_generator(design: DriveDesign, deformation: Deformation | None = None, coning: bool = True) -> DrivePart:
-    """The wave generator for ``design``.
+    """The wave generator for ``design``: hub, grooved races, balls and (optionally) the cage.
 
     Args:
         design: the DriveDesign.
@@ -116,6 +104,7 @@ def build_wave_generator(design: DriveDesign, deformation: Deformation | None = 
     """
     g = design.dimensions.wave_generator
     flex = design.dimensions.flexspline
+    balls = design.ball_bearing
     tol = design.export.sketch_tolerance * design.module
     model = deformation or deformation_for_design(design, design.wave_generator.deformation)
     r_m = model.r_m
@@ -129,39 +118,62 @@ def build_wave_generator(design: DriveDesign, deformation: Deformation | None = 
     race = {"outer_race_outside": s_bore, "outer_race_bore": s_bore - g.race_thickness}
     offsets = race | {"inner_race_outside": s_bore - g.bearing_section + g.race_thickness,
                       "cam": s_bore - g.bearing_section}
-    samples = contour_samples(g.bearing_outer_radius + model.w0, tol)
-    ball = bearing_contours(model, scale(z_ball), offsets, samples)
-    ends = [bearing_contours(model, scale(z), race, samples) for z in (z0, z1)]
+    track = s_bore - g.bearing_section / 2
+    ends = [bearing_contours(model, scale(z), race) for z in (z0, z1)]
+    inner_outside = bearing_contours(model, scale(z_ball), {"inner_race_outside": offsets["inner_race_outside"]})
     # the ball gap must absorb the outer race's tilt relative to the prismatic inner race
-    gap = np.min([np.linalg.norm(e["outer_race_bore"] - ball["inner_race_outside"], axis=1) for e in ends])
+    gap = np.min([np.linalg.norm(e["outer_race_bore"] - inner_outside["inner_race_outside"], axis=1) for e in ends])
     if not gap > 0.1 * (g.bearing_section - 2 * g.race_thickness):
         raise GeometryError(f"wave generator: the coned outer race comes within {gap:.4f} mm of the inner race "
                             f"(bearing section {g.bearing_section:.3f} mm, races {g.race_thickness:.3f} mm)")
 
-    loops: dict[str, Sequence[Curve2D]] = {}
-    dev = 0.0
-    for key, pts in ball.items():
-        loops[key], dk = _loop(pts, tol, key)
-        dev = max(dev, dk)
-    end_loops: list[tuple[float, list[Sequence[Curve2D]]]] = []
-    for e, z in zip(ends, (z0, z1), strict=True):
-        (outside, d_o), (bore, d_b) = (_loop(e[k], tol, f"{k}_{z:.3f}") for k in race)
-        end_loops.append((z, [outside, bore]))
-        dev = max(dev, d_o, d_b)
-    hub_bore = circle_curve(g.hub_bore_diameter / 2, label="hub_bore")
-    loops["hub_bore"] = [hub_bore]
+    ball_plane = model.scaled(scale(z_ball))
+    cage = balls.cage
+    cage_offsets = [track + cage.thickness / 2, track - cage.thickness / 2] if cage else []
+    (mid, rear, front), dev = fit_offsets([(ball_plane, [*offsets.values(), *cage_offsets]),
+                                           (model.scaled(scale(z0)), list(race.values())),
+                                           (model.scaled(scale(z1)), list(race.values()))], tol)
+    knots = mid.knots
+    loops: dict[str, Sequence[Curve2D]] = {k: mid.curves(h, k) for k, h in offsets.items()}
+    loops["hub_bore"] = [circle_curve(g.hub_bore_diameter / 2, label="hub_bore")]
+    end_loops: list[tuple[float, list[Sequence[Curve2D]]]] = [
+        (z, [e.curves(h, f"{k}_{z:.3f}") for k, h in race.items()]) for e, z in ((rear, z0), (front, z1))]
 
-    def prism(outer: str, inner: str):  # own wires per solid: the solids touch but share no edges
-        return extrude(planar_face(closed_wire(loops[outer]), signed_area(loops[outer]) > 0,
-                                   [(closed_wire(loops[inner]), signed_area(loops[inner]) > 0)]), z0, g.width)
+    r_g, depth, a = balls.groove_radius, balls.groove_depth, balls.groove_half_width
+    o_rear, o_front = rear.poles(race["outer_race_outside"]), front.poles(race["outer_race_outside"])
+    b_rear, b_front = rear.poles(race["outer_race_bore"]), front.poles(race["outer_race_bore"])
+    land = mid.poles(offsets["inner_race_outside"])
+    cam = mid.poles(offsets["cam"])
 
-    (_, (o0, b0)), (_, (o1, b1)) = end_loops
-    outer = ruled_ring(o0, b0, o1, b1, z0, z1, "wave generator outer race")
-    inner, hub = prism("inner_race_outside", "cam"), prism("cam", "hub_bore")
+    def grooved(rear_p, mid_p, front_p, side: int):
+        return [ruled_band(rear_p, z0, mid_p, z_ball - a),
+                groove_band(mid_p, mid.normal, z_ball, r_g, depth, side),
+                ruled_band(mid_p, z_ball + a, front_p, z1)]
+
+    bore = mid.poles(race["outer_race_bore"])
+    outer = ring_solid([ruled_band(o_rear, z0, o_front, z1)], grooved(b_rear, bore, b_front, +1), knots,
+                       "wave generator outer race")
+    inner = ring_solid(grooved(land, land, land, -1), [ruled_band(cam, z0, cam, z1)], knots,
+                       "wave generator inner race")
+    cam_curves = loops["cam"]
+    hub = extrude(planar_face(closed_wire(cam_curves), signed_area(cam_curves) > 0,
+                              [(closed_wire(loops["hub_bore"]), signed_area(loops["hub_bore"]) > 0)]), z0, g.width)
+    phases = balls.ball_phases(0.0)
+    centres = np.column_stack([normal_offsets(ball_plane, phases, track), np.full(len(phases), z_ball)])
+    children = [hub, inner, outer]
     for solid, name in ((hub, "hub"), (inner, "inner_race"), (outer, "outer_race")):
         solid.label, solid.color = name, Color(*CHILD_COLORS[name])
-    shape = Compound(children=[hub, inner, outer])
-    cam_major, cam_minor = _axes(ball["cam"])
+    for i, ball in enumerate(ball_solids(centres, balls.ball_diameter)):
+        ball.label, ball.color = f"ball_{i + 1:02d}", Color(*CHILD_COLORS["ball"])
+        children.append(ball)
+    if cage:
+        normals = neutral_normals(ball_plane, phases)[1]
+        ring = cage_solid(mid, track, cage.thickness, z_ball, cage.width, centres, normals, cage.pocket_diameter)
+        ring.label, ring.color = "cage", Color(*CHILD_COLORS["cage"])
+        children.append(ring)
+    shape = Compound(children=children)
+    cam_pts = bearing_contours(model, scale(z_ball), {"cam": offsets["cam"]})["cam"]
+    cam_major, cam_minor = _axes(cam_pts)
     bore_rear, bore_front = (_axes(e["outer_race_outside"]) for e in ends)
     info = {"deformation": design.wave_generator.deformation if deformation is None else model.name,
             "w0_mm": model.w0, "neutral_radius_mm": r_m,
@@ -172,7 +184,9 @@ def build_wave_generator(design: DriveDesign, deformation: Deformation | None = 
             "cam_major_axis_mm": cam_major, "cam_minor_axis_mm": cam_minor,
             "outer_race_major_axis_mm": {"rear": bore_rear[0], "front": bore_front[0]},
             "outer_race_minor_axis_mm": {"rear": bore_rear[1], "front": bore_front[1]},
-            "ball_gap_min_mm": float(gap), "z_range_mm": [z0, z1]}
-    named = {k: loops[k] for k in ("outer_race_outside", "outer_race_bore", "inner_race_outside", "cam", "hub_bore")}
-    return DrivePart(name="wave_generator", shape=shape, expected_solids=3, color=COLOR, sketch=None, section_z=z_ball,
-                     z_range=(z0, z1), loops=named, sketch_deviation=dev, info=info, ruled_sections=end_loops)
+            "ball_gap_min_mm": float(gap), "z_range_mm": [z0, z1],
+            "ball_bearing": balls.summary() | {"ball_track_offset_mm": track,
+                                               "ball_centers_mm": np.round(centres, 9).tolist()}}
+    return DrivePart(name="wave_generator", shape=shape, expected_solids=len(children), color=COLOR, sketch=None,
+                     section_z=z_ball, z_range=(z0, z1), loops=loops, sketch_deviation=dev, info=info,
+                     ruled_sections=end_loops)

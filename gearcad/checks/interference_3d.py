@@ -90,6 +90,7 @@ from gearcad.cad.tessellate import (
     vertex_correspondence,
 )
 from gearcad.checks import require
+from gearcad.checks.ball_contact import ball_contacts, ball_findings
 from gearcad.geometry.chain import ProfileSet
 from gearcad.geometry.curves import polar_angle
 from gearcad.geometry.kinematics import DisplacementField, field_for_design, output_rotation
@@ -685,6 +686,9 @@ def interference_3d(design, parts, angles_deg: list[float] | None = None, settin
     if printed:
         res["as_built"] = _as_built(design, parts, field, res, angles_deg, settings, rigid_shift, cup)
     res["print_oversize_mm"] = grow if printed else None
+    wg = parts.wave_generator
+    if "ball_bearing" in wg.info:
+        res["balls"] = ball_contacts(design, wg, angles_deg, field.deformation, M.gaps["wave_generator"])
     res.update({
         "angles_relative_to": "rigid spline (fixed); the flexspline has turned by the output rotation",
         "deformation": field.deformation.describe() | {"factor": field.factor, "coning": field.coning},
@@ -779,6 +783,8 @@ def interference_findings(result: dict[str, Any]) -> list[str]:
         if built and built["interference"][i]:
             out.append(f"3D interference with the rigid spline as built (before the print over-size) at {ang:.3f} deg: "
                        f"{_where(built['worst'][i])}")
+    if result.get("balls"):
+        out += ball_findings(result["balls"])
     return out
 
 

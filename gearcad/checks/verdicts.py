@@ -97,6 +97,17 @@ def _interference_rows(inter: dict[str, Any]) -> list[dict[str, Any]]:
              min(inter["wave_generator_coverage"]), "fraction", f">= {inter['required_bore_coverage']}",
              all(inter["wave_generator_contact"]), "design"),
     ]
+    balls = inter.get("balls")
+    if balls:
+        over = max(max(v) for v in balls["max_overlap_um"].values())
+        gap = max(max(v) for v in balls["max_gap_um"].values())
+        rows += [
+            _row(f"3D: balls ({balls['count']} x {balls['diameter_mm']:g} mm) in the raceways, deepest overlap",
+                 over, "um", f"<= {balls['overlap_floor_mm'] * 1000:.3f} (curve deviation); no ball in the next",
+                 not any(balls["interference"]), "design"),
+            _row("3D: every ball touching both raceways at every angle, largest gap", gap, "um",
+                 f"<= {balls['contact_gap_mm'] * 1000:.3f} (contact tolerance)", all(balls["contact"]), "design"),
+        ]
     built = inter.get("as_built")
     if built:
         rows.append(_row("3D: deepest overlap as built, before the print over-size (per tooth and slice)",

@@ -184,6 +184,36 @@ def _bom_section(report: dict[str, Any]) -> list[str]:
                    5)]
 
 
+def _wave_generator_card(report: dict[str, Any]) -> list[str]:
+    """The wave generator: type, deformation model, the ball bearing and its 3D check per angle."""
+    wg = report.get("wave_generator")
+    if not wg:
+        return []
+    out = ["<h2>Wave generator</h2>", _kv(wg, [("type", "type"), ("deformation_model", "deformation model")])]
+    bb = wg.get("ball_bearing")
+    if bb:
+        out.append(_table(["quantity", "value"], [
+            ["balls", f"{bb['ball_count']} x {html.escape(bb['ball_name'])} ({_fmt(bb['ball_diameter_mm'])} mm, "
+                      f"{html.escape(bb['ball_series'])} series)"],
+            ["ball material (suggestion)", html.escape(bb["material_suggestion"])],
+            ["groove conformity r_g / D", bb["groove_conformity"]],
+            ["groove radius / depth (mm)", f"{_fmt(bb['groove_radius_mm'])} / {_fmt(bb['groove_depth_mm'])}"],
+            ["ball track pitch radius (mm, undeformed)", bb["pitch_radius_mm"]],
+            ["race gap between the lands (mm)", bb["race_gap_mm"]],
+            ["least distance of neighbouring balls (mm, deformed)", bb["min_ball_distance_mm"]],
+            ["cage", "yes" if bb["cage"] else "no"],
+        ]))
+    balls = report.get("interference_3d", {}).get("balls")
+    if balls:
+        rows = [[a, *(balls["max_overlap_um"][r][i] for r in ("inner_race", "outer_race")),
+                 *(balls["max_gap_um"][r][i] for r in ("inner_race", "outer_race")),
+                 balls["ball_ball_min_clearance_mm"][i]] for i, a in enumerate(balls["angles_deg"])]
+        out.append(_table(["wave-generator angle (deg)", "inner race: deepest overlap (µm)",
+                           "outer race: deepest overlap (µm)", "inner race: largest gap (µm)",
+                           "outer race: largest gap (µm)", "least clearance between balls (mm)"], rows))
+    return out
+
+
 def write_html(report: dict[str, Any], folder: Path) -> Path:
     """Write ``folder/report.html`` from the report dict and the plots already in ``folder/plots``."""
     drive = report.get("drive", {})
@@ -203,6 +233,8 @@ def write_html(report: dict[str, Any], folder: Path) -> Path:
                              ("ratio_flexspline_fixed", "ratio, flexspline fixed"),
                              ("w0_mm", "radial deformation w0 (mm)"),
                              ("center_distance_mm", "centre distance C of the internal-gear model (mm)")]))
+
+    parts += _wave_generator_card(report)
 
     if "comparison" in report:
         parts.append("<h2>Tooth profiles: hob input vs theoretical vs fitted rigid spline</h2>")

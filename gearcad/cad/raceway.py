@@ -1,0 +1,282 @@
+"""B-rep of the wave generator's bearing: offset loops on one B-spline basis, grooved race rings, balls, cage.
+
+Offset loops. Every bearing contour is a normal offset ``h`` of the deformed
+neutral line, ``P(phi) + h n(phi)``. Each of ``PIECES`` arcs of material
+angle is approximated by one clamped cubic B-spline in ``phi`` with uniform
+knots, its end points exact and its inner poles by least squares. The fit is
+linear in the points, so the poles of the offset curve are those of ``P`` plus
+``h`` times those of ``n`` (:class:`OffsetLoops`): every contour of a section
+and every section of the cup share one parametrisation, the deviation of each
+is measured on points between the fitted ones, and the spans are doubled until
+it is within the tolerance. Corresponding poles of two sections give the ruled
+surface between them exactly.
+
+Race rings (:func:`ring_solid`). A ring is bounded by an outer and an inner
+*wall*, each a stack of bands from the rear face to the front face; a band is
+a tensor-product surface per piece: degree 1 along Z (prism or ruled) or the
+groove, rational quadratic along the section. The groove of a race whose wall in
+the ball plane (height ``z_b``) is ``B(phi)``, with unit normal ``N(phi)`` and
+``s = +1`` into the outer race, ``-1`` into the inner one, is
+
+    ``S(phi, beta) = C + r_g (cos(beta) s N + sin(beta) e_z)``,  ``C = B - s (r_g - depth) N``,
+    ``|beta| <= alpha``,  ``cos(alpha) = (r_g - depth) / r_g``:
+
+a circular arc of radius ``r_g`` in the plane of ``N`` and the axis, across the
+track (exactly, as a rational quadratic: poles ``C + r_g (cos(alpha) s N -+
+sin(alpha) e_z)`` and ``C + r_g s N / cos(alpha)``, weights ``1, cos(alpha), 1``,
+on the poles of ``B`` and ``N``), bottom at ``B + s depth N``, edges ``B -+ a e_z``
+with ``a = r_g sin(alpha)``. The walls beside it are ruled from those edges to
+the race's rear and front sections, so all bands share their boundary curves
+exactly and the faces are sewn into one shell (no boolean). For the coned
+outer race this keeps the groove in the ball plane's section, where the balls
+are: its bore beside the groove leaves the straight cone between the rear and
+front sections by up to ``a`` times the cone's slope (``a w0 / L``, 9 um for
+the default drive), a surface nothing touches.
+
+Balls: one sphere, placed by location at every centre (one shape shared by
+all, meshed once, written once to STEP). The cage: a prismatic ring on the
+ball track with one cylindrical pocket per ball along the track normal (one
+boolean with every pocket).
+
+Units: mm, rad.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from build123d import Location, Solid
+from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeFace, BRepBuilderAPI_MakeSolid, BRepBuilderAPI_Sewing
+from OCP.BRepLib import BRepLib
+from OCP.BRepPrimAPI import BRepPrimAPI_MakeCylinder
+from OCP.Geom import Geom_BSplineSurface
+from OCP.gp import gp_Ax2, gp_Dir, gp_Pnt
+from OCP.TColgp import TColgp_Array2OfPnt
+from OCP.TColStd import TColStd_Array1OfInteger, TColStd_Array1OfReal, TColStd_Array2OfReal
+from OCP.TopAbs import TopAbs_SHELL
+from OCP.TopoDS import TopoDS
+from scipy.interpolate import BSpline
+
+from gearcad.cad.sketch import BSpline2D, closed_wire, planar_face, signed_area
+from gearcad.cad.solids import cut_all
+from gearcad.errors import GeometryError
+from gearcad.geometry.ball_bearing import neutral_normals
+from gearcad.geometry.kinematics import Deformation
+
+__all__ = ["Band", "OffsetLoops", "ball_solids", "cage_solid", "fit_offsets", "groove_band", "ring_solid",
+           "ruled_band"]
+
+PIECES = 8  # B-spline pieces per contour
+DEGREE = 3
+SEW_TOLERANCE = 1e-6
+
+
+def _knots(a: float, b: float, spans: int) -> np.ndarray:
+    inner = np.linspace(a, b, spans + 1)
+    return np.concatenate([[a] * DEGREE, inner, [b] * DEGREE])
+
+
+@dataclass(frozen=True)
+class OffsetLoops:
+    """The deformed neutral line of one section and its unit normal, as poles on a common basis (per piece).
+
+    Attributes:
+        knots: flat knot vector of each piece (in material angle, rad).
+        base: poles (m, 2) of the neutral line, per piece.
+        normal: poles (m, 2) of the unit normal, per piece.
+        check_phi, check_points, check_normals: material angles between the fitted samples and the exact
+            points and normals there (the deviation is measured on them).
+        check_basis: the basis functions at ``check_phi``, per piece.
+    """
+
+    knots: tuple[np.ndarray, ...]
+    base: tuple[np.ndarray, ...]
+    normal: tuple[np.ndarray, ...]
+    check_points: tuple[np.ndarray, ...]
+    check_normals: tuple[np.ndarray, ...]
+    check_basis: tuple[np.ndarray, ...]
+
+    def poles(self, offset: float) -> list[np.ndarray]:
+        """Poles (per piece) of the curve at normal ``offset`` (mm, negative inwards)."""
+        return [b + offset * n for b, n in zip(self.base, self.normal, strict=True)]
+
+    def curves(self, offset: float, label: str) -> list[BSpline2D]:
+        """The closed loop at ``offset`` as ``PIECES`` chained B-splines."""
+        return [BSpline2D(p, k, DEGREE, label) for p, k in zip(self.poles(offset), self.knots, strict=True)]
+
+    def deviation(self, offset: float) -> float:
+        """Largest distance (mm) of the offset curve from the exact offset points between the fitted samples."""
+        out = 0.0
+        for p, basis, pts, nrm in zip(self.poles(offset), self.check_basis, self.check_points, self.check_normals,
+                                      strict=True):
+            out = max(out, float(np.linalg.norm(basis @ p - (pts + offset * nrm), axis=1).max()))
+        return out
+
+
+def _fit(deformation: Deformation, spans: int, pieces: int) -> OffsetLoops:
+    knots, base, normal, cpts, cnrm, cbasis = [], [], [], [], [], []
+    for k in range(pieces):
+        a, b = 2 * math.pi * k / pieces, 2 * math.pi * (k + 1) / pieces
+        t = _knots(a, b, spans)
+        samples = np.linspace(a, b, 6 * (spans + DEGREE) + 1)
+        mid = 0.5 * (samples[1:] + samples[:-1])
+        design = BSpline.design_matrix(samples, t, DEGREE).toarray()
+        pts, nrm = neutral_normals(deformation, samples)
+        poles = []
+        for values in (pts, nrm):  # end poles interpolate, the inner ones by least squares
+            rhs = values - np.outer(design[:, 0], values[0]) - np.outer(design[:, -1], values[-1])
+            inner, *_ = np.linalg.lstsq(design[:, 1:-1], rhs, rcond=None)
+            poles.append(np.vstack([values[0], inner, values[-1]]))
+        mpts, mnrm = neutral_normals(deformation, mid)
+        knots.append(t)
+        base.append(poles[0])
+        normal.append(poles[1])
+        cpts.append(mpts)
+        cnrm.append(mnrm)
+        cbasis.append(BSpline.design_matrix(mid, t, DEGREE).toarray())
+    return OffsetLoops(tuple(knots), tuple(base), tuple(normal), tuple(cpts), tuple(cnrm), tuple(cbasis))
+
+
+def fit_offsets(sections: Sequence[tuple[Deformation, Sequence[float]]], tol: float, pieces: int = PIECES,
+                spans: int = 8, max_spans: int = 256) -> tuple[list[OffsetLoops], float]:
+    """Each section ``(deformation, offsets)`` fitted on one basis, the spans doubled until every curve at its
+    offsets is within ``tol`` (mm) of the exact one.
+
+    Returns the loops of each section and the largest measured deviation.
+    """
+    while True:
+        loops = [_fit(model, spans, pieces) for model, _ in sections]
+        dev = max(lp.deviation(h) for lp, (_, offsets) in zip(loops, sections, strict=True) for h in offsets)
+        if dev <= tol:
+            return loops, dev
+        if spans >= max_spans:
+            raise GeometryError(f"wave generator: offset curves {dev:.2e} mm from the exact ones with {spans} spans "
+                                f"(tolerance {tol:.2e} mm)")
+        spans *= 2
+
+
+# ---------------------------------------------------------------------------
+# Walls: stacks of bands, one tensor-product surface per piece
+
+
+@dataclass(frozen=True)
+class Band:
+    """One band of a wall: rows of 3D poles per piece (rear to front) and the row weights (rational in Z)."""
+
+    rows: tuple[tuple[np.ndarray, ...], ...]  # rows[j][piece] -> (m, 3)
+    weights: tuple[float, ...]
+
+    @property
+    def first(self) -> tuple[np.ndarray, ...]:
+        return self.rows[0]
+
+    @property
+    def last(self) -> tuple[np.ndarray, ...]:
+        return self.rows[-1]
+
+
+def _row(poles: Sequence[np.ndarray], z: float) -> tuple[np.ndarray, ...]:
+    return tuple(np.column_stack([p, np.full(len(p), z)]) for p in poles)
+
+
+def ruled_band(lower: Sequence[np.ndarray], z_lower: float, upper: Sequence[np.ndarray], z_upper: float) -> Band:
+    """The ruled band between section poles ``lower`` (at ``z_lower``) and ``upper`` (at ``z_upper``)."""
+    return Band((_row(lower, z_lower), _row(upper, z_upper)), (1.0, 1.0))
+
+
+def groove_band(wall: Sequence[np.ndarray], normal: Sequence[np.ndarray], z_ball: float, radius: float,
+                depth: float, side: int) -> Band:
+    """The circular-arc groove (``radius``, ``depth`` below the wall ``wall`` of the ball plane's section).
+
+    ``normal``: the unit-normal poles of that section; ``side``: +1 into the outer race, -1 into the inner one.
+    The band runs from ``z_ball - a`` to ``z_ball + a`` (``a`` the groove's half width), its edges are the
+    wall's poles there.
+    """
+    alpha = math.acos((radius - depth) / radius)
+    a = radius * math.sin(alpha)
+    r0, r1, r2 = [], [], []
+    for p, n in zip(wall, normal, strict=True):
+        n3 = np.column_stack([n, np.zeros(len(n))])
+        mid = np.column_stack([p, np.full(len(p), z_ball)])
+        centre = mid - side * (radius - depth) * n3
+        r0.append(mid - [0.0, 0.0, a])
+        r1.append(centre + side * radius / math.cos(alpha) * n3)
+        r2.append(mid + [0.0, 0.0, a])
+    return Band((tuple(r0), tuple(r1), tuple(r2)), (1.0, math.cos(alpha), 1.0))
+
+
+def _surface_face(rows: Sequence[np.ndarray], weights: Sequence[float], knots: np.ndarray):
+    nu, nv = len(rows[0]), len(rows)
+    poles = TColgp_Array2OfPnt(1, nu, 1, nv)
+    w = TColStd_Array2OfReal(1, nu, 1, nv)
+    for j, row in enumerate(rows):
+        for i, (x, y, z) in enumerate(row):
+            poles.SetValue(i + 1, j + 1, gp_Pnt(float(x), float(y), float(z)))
+            w.SetValue(i + 1, j + 1, float(weights[j]))
+    uniq = np.unique(knots)
+    umult = [int(np.sum(np.isclose(knots, k, rtol=0, atol=1e-14))) for k in uniq]
+    uk, um = TColStd_Array1OfReal(1, len(uniq)), TColStd_Array1OfInteger(1, len(uniq))
+    for i, (k, m) in enumerate(zip(uniq, umult, strict=True)):
+        uk.SetValue(i + 1, float(k))
+        um.SetValue(i + 1, m)
+    vk, vm = TColStd_Array1OfReal(1, 2), TColStd_Array1OfInteger(1, 2)
+    vk.SetValue(1, 0.0)
+    vk.SetValue(2, 1.0)
+    vm.SetValue(1, nv)
+    vm.SetValue(2, nv)
+    surface = Geom_BSplineSurface(poles, w, uk, vk, um, vm, DEGREE, nv - 1)
+    mk = BRepBuilderAPI_MakeFace(surface, 1e-9)
+    if not mk.IsDone():
+        raise GeometryError("wave generator: a band face could not be made")
+    return mk.Face()
+
+
+def _cap(outer: Sequence[np.ndarray], inner: Sequence[np.ndarray], knots: Sequence[np.ndarray], z: float):
+    o = [BSpline2D(p[:, :2], k, DEGREE, "cap") for p, k in zip(outer, knots, strict=True)]
+    i = [BSpline2D(p[:, :2], k, DEGREE, "cap") for p, k in zip(inner, knots, strict=True)]
+    face = planar_face(closed_wire(o), signed_area(o) > 0, [(closed_wire(i), signed_area(i) > 0)])
+    return face.moved(Location((0.0, 0.0, z))).wrapped
+
+
+def ring_solid(outer: Sequence[Band], inner: Sequence[Band], knots: Sequence[np.ndarray], what: str) -> Solid:
+    """The closed ring between the ``outer`` and ``inner`` walls (bands rear to front), planar end faces."""
+    sew = BRepBuilderAPI_Sewing(SEW_TOLERANCE)
+    for wall in (outer, inner):
+        for band in wall:
+            for piece, k in enumerate(knots):
+                sew.Add(_surface_face([row[piece] for row in band.rows], band.weights, k))
+    z0, z1 = float(outer[0].first[0][0, 2]), float(outer[-1].last[0][0, 2])
+    sew.Add(_cap(outer[0].first, inner[0].first, knots, z0))
+    sew.Add(_cap(outer[-1].last, inner[-1].last, knots, z1))
+    sew.Perform()
+    shell = sew.SewedShape()
+    if shell.ShapeType() != TopAbs_SHELL:
+        raise GeometryError(f"{what}: sewing gave {shell.ShapeType()}, not one shell")
+    solid = BRepBuilderAPI_MakeSolid(TopoDS.Shell_s(shell)).Solid()
+    BRepLib.OrientClosedSolid_s(solid)
+    return Solid(solid)
+
+
+def ball_solids(centers: np.ndarray, diameter: float) -> list[Solid]:
+    """One sphere of ``diameter`` at each centre (n, 3), all instances of the same shape."""
+    ball = Solid.make_sphere(diameter / 2)
+    return [ball.moved(Location(tuple(map(float, c)))) for c in centers]
+
+
+def cage_solid(loops: OffsetLoops, track_offset: float, thickness: float, z_ball: float, width: float,
+               centers: np.ndarray, normals: np.ndarray, pocket_diameter: float) -> Solid:
+    """The cage: the ring ``thickness`` wide about the ball track, ``width`` long, one pocket per ball."""
+    outside = loops.curves(track_offset + thickness / 2, "cage_outside")
+    bore = loops.curves(track_offset - thickness / 2, "cage_bore")
+    face = planar_face(closed_wire(outside), signed_area(outside) > 0, [(closed_wire(bore), signed_area(bore) > 0)])
+    ring = Solid.extrude(face, (0.0, 0.0, width)).moved(Location((0.0, 0.0, z_ball - width / 2)))
+    reach = 2 * thickness
+    pockets = []
+    for c, n in zip(centers, normals, strict=True):
+        start = gp_Pnt(float(c[0] - reach * n[0]), float(c[1] - reach * n[1]), float(c[2]))
+        axis = gp_Ax2(start, gp_Dir(float(n[0]), float(n[1]), 0.0))
+        pockets.append(Solid(BRepPrimAPI_MakeCylinder(axis, pocket_diameter / 2, 2 * reach).Shape()))
+    return cut_all(ring, pockets, "wave generator cage")
