@@ -140,6 +140,57 @@ def test_wave_generator_fills_the_coned_bore(default_result):
     assert r["mesh"]["deviation_depth_mm"]["wave_generator"] < 5e-5
 
 
+def test_every_ball_touches_both_raceways(default_drive, default_result):
+    """The balls read from the B-rep (centres, radii) against both races' groove surfaces at every angle: within
+    the curves' deviation of touching, no ball in the next; the verdict rows and findings are clean."""
+    from gearcad.checks.verdicts import verdicts
+
+    d, _, parts = default_drive
+    b = default_result["balls"]
+    lay = d.ball_bearing
+    assert b["count"] == lay.ball_count == 39 and b["diameter_mm"] == pytest.approx(4.0, abs=1e-12)
+    assert b["placement_error_mm"] < 1e-9  # built where the layout puts them
+    floor = b["overlap_floor_mm"]
+    assert floor < 1e-4
+    for race in ("inner_race", "outer_race"):
+        assert max(b["max_overlap_um"][race]) <= 1000 * floor and max(b["max_gap_um"][race]) <= 1000 * floor
+    assert not any(b["interference"]) and all(b["contact"])
+    assert min(b["ball_ball_min_clearance_mm"]) > 0.05 * lay.ball_diameter
+    rows = [r for r in verdicts({"interference_3d": default_result}) if r["check"].startswith("3D: ")]
+    assert [r["passed"] for r in rows if "ball" in r["check"]] == [True, True]
+    assert not [f for f in interference_findings(default_result) if "ball" in f]
+
+
+@pytest.mark.parametrize("grow, flagged", [(0.05, "interference"), (-0.05, "contact")])
+def test_a_ball_off_size_is_flagged(default_drive, grow, flagged):
+    """Control: one ball 0.05 mm too large overlaps both raceways by 25 um (interference, named); one 0.05 mm too
+    small leaves 25 um to each (not touching)."""
+    from build123d import Compound
+
+    from gearcad.cad.raceway import ball_solids
+    from gearcad.checks.ball_contact import ball_contacts, ball_findings
+
+    d, _, parts = default_drive
+    wg = parts.wave_generator
+    children = list(wg.shape.children)
+    i = [c.label for c in children].index("ball_13")
+    c = children[i].center()
+    odd = ball_solids(np.array([[c.X, c.Y, c.Z]]), d.ball_bearing.ball_diameter + grow)[0]
+    odd.label = "ball_13"
+    children[i] = odd
+    edited = dataclasses.replace(wg, shape=Compound(children=children))
+    r = ball_contacts(d, edited, [0.0, 7.0], field_for_design(d).deformation, 0.01 * d.module)
+    if flagged == "interference":
+        assert r["interference"] == [True, True] and r["worst"][0]["ball"] == "ball_13"
+        for race in ("inner_race", "outer_race"):
+            assert r["max_overlap_um"][race][0] == pytest.approx(25.0, abs=0.1)
+        assert "ball ball_13 overlaps" in ball_findings(r)[0]
+    else:
+        assert r["interference"] == [False, False] and r["contact"] == [False, False]
+        assert max(r["max_gap_um"]["inner_race"]) == pytest.approx(25.0, abs=0.1)
+        assert "ball ball_13 is 25.0" in ball_findings(r)[0]
+
+
 def test_prismatic_wave_generator_is_flagged_with_the_coning_wedge(default_drive):
     """Control: a wave generator at the full w0 over its width (no coning) in the coned cup overlaps by the wedge.
 

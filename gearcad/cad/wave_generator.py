@@ -130,7 +130,9 @@ def build_wave_generator(design: DriveDesign, deformation: Deformation | None = 
     ball_plane = model.scaled(scale(z_ball))
     cage = balls.cage
     cage_offsets = [track + cage.thickness / 2, track - cage.thickness / 2] if cage else []
-    (mid, rear, front), dev = fit_offsets([(ball_plane, [*offsets.values(), *cage_offsets]),
+    # the groove bottoms are offsets of the ball plane's section too: their deviation is measured with the rest
+    bottoms = [offsets["inner_race_outside"] - balls.groove_depth, race["outer_race_bore"] + balls.groove_depth]
+    (mid, rear, front), dev = fit_offsets([(ball_plane, [*offsets.values(), *bottoms, *cage_offsets]),
                                            (model.scaled(scale(z0)), list(race.values())),
                                            (model.scaled(scale(z1)), list(race.values()))], tol)
     knots = mid.knots
