@@ -4,7 +4,7 @@ Two tables:
 
 * in this process, the wave generator's own work: its solids (grooved races by sewing, the balls as one
   shared sphere), its STEP and STL files, the per-solid mesh checks and the balls' 3D contact check, for the
-  default drive (39 balls) -- each the median of 3 after a cold call;
+  default drive (39 balls) -- each the median of 5 after a cold call (the cage: one call);
 * with ``--before REV``, ``gearcad build templates/default.toml`` of this tree against the same build of
   revision REV (exported with ``git archive``, e.g. the commit before the balls), each in a fresh process
   (``bench_build.run``), wall and CPU and every stage.
@@ -23,24 +23,14 @@ import os
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 
-def _median(fn, repeat: int = 3) -> float:
-    fn()
-    runs = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        runs.append(time.perf_counter() - t0)
-    return sorted(runs)[len(runs) // 2]
-
-
 def part_table() -> None:
+    from benchmarks.run_all import _median_seconds
     from gearcad.cad.export import write_step, write_stl
     from gearcad.cad.wave_generator import build_wave_generator
     from gearcad.checks.ball_contact import ball_contacts
@@ -57,15 +47,16 @@ def part_table() -> None:
     model = deformation_for_design(d)
     with tempfile.TemporaryDirectory() as tmp:
         rows = [
-            ("wave generator solids (no cage)", _median(lambda: build_wave_generator(d))),
-            ("  ... with the cage", _median(lambda: build_wave_generator(
+            ("wave generator solids (no cage)", _median_seconds(lambda: build_wave_generator(d))),
+            ("  ... with the cage", _median_seconds(lambda: build_wave_generator(
                 DriveDesign(wave_generator=WaveGeneratorInputs(cage=True))), repeat=1)),
-            ("wave generator STEP file", _median(lambda: write_step(part.labelled(), Path(tmp) / "wg.step"))),
-            ("wave generator STL file", _median(lambda: write_stl(part.shape, Path(tmp) / "wg.stl",
+            ("wave generator STEP file", _median_seconds(lambda: write_step(part.labelled(), Path(tmp) / "wg.step"))),
+            ("wave generator STL file", _median_seconds(lambda: write_stl(part.shape, Path(tmp) / "wg.stl",
                                                                   d.export.stl_linear_tolerance,
                                                                   math.radians(d.export.stl_angular_tolerance)))),
-            ("per-solid mesh checks (meshes only)", _median(lambda: solid_meshes(part.shape))),
-            ("balls' 3D contact check (4 angles)", _median(lambda: ball_contacts(d, part, angles, model, 5e-3))),
+            ("per-solid mesh checks (meshes only)", _median_seconds(lambda: solid_meshes(part.shape))),
+            ("balls' 3D contact check (4 angles)",
+             _median_seconds(lambda: ball_contacts(d, part, angles, model, 5e-3))),
         ]
         size = (Path(tmp) / "wg.step").stat().st_size
     for label, seconds in rows:

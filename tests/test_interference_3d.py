@@ -165,14 +165,18 @@ def test_every_ball_touches_both_raceways(default_drive, default_result):
 def test_a_ball_off_size_is_flagged(default_drive, grow, flagged):
     """Control: one ball 0.05 mm too large overlaps both raceways by 25 um (interference, named); one 0.05 mm too
     small leaves 25 um to each (not touching)."""
-    from build123d import Compound
+    from build123d import Compound, Location
 
     from gearcad.cad.raceway import ball_solids
     from gearcad.checks.ball_contact import ball_contacts, ball_findings
 
     d, _, parts = default_drive
     wg = parts.wave_generator
-    children = list(wg.shape.children)
+    children = []
+    for c in wg.shape.children:  # copies: a new Compound takes its children away from the fixture's
+        copy = c.moved(Location())
+        copy.label, copy.color = c.label, c.color
+        children.append(copy)
     i = [c.label for c in children].index("ball_13")
     c = children[i].center()
     odd = ball_solids(np.array([[c.X, c.Y, c.Z]]), d.ball_bearing.ball_diameter + grow)[0]

@@ -49,19 +49,16 @@ from dataclasses import dataclass
 
 import numpy as np
 from build123d import Location, Solid
-from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeFace, BRepBuilderAPI_MakeSolid, BRepBuilderAPI_Sewing
-from OCP.BRepLib import BRepLib
+from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeFace
 from OCP.BRepPrimAPI import BRepPrimAPI_MakeCylinder
 from OCP.Geom import Geom_BSplineSurface
 from OCP.gp import gp_Ax2, gp_Dir, gp_Pnt
 from OCP.TColgp import TColgp_Array2OfPnt
 from OCP.TColStd import TColStd_Array1OfInteger, TColStd_Array1OfReal, TColStd_Array2OfReal
-from OCP.TopAbs import TopAbs_SHELL
-from OCP.TopoDS import TopoDS
 from scipy.interpolate import BSpline
 
 from gearcad.cad.sketch import BSpline2D, closed_wire, planar_face, signed_area
-from gearcad.cad.solids import cut_all
+from gearcad.cad.solids import cut_all, sewn_solid
 from gearcad.errors import GeometryError
 from gearcad.geometry.ball_bearing import neutral_normals
 from gearcad.geometry.kinematics import Deformation
@@ -243,21 +240,11 @@ def _cap(outer: Sequence[np.ndarray], inner: Sequence[np.ndarray], knots: Sequen
 
 def ring_solid(outer: Sequence[Band], inner: Sequence[Band], knots: Sequence[np.ndarray], what: str) -> Solid:
     """The closed ring between the ``outer`` and ``inner`` walls (bands rear to front), planar end faces."""
-    sew = BRepBuilderAPI_Sewing(SEW_TOLERANCE)
-    for wall in (outer, inner):
-        for band in wall:
-            for piece, k in enumerate(knots):
-                sew.Add(_surface_face([row[piece] for row in band.rows], band.weights, k))
+    faces = [_surface_face([row[piece] for row in band.rows], band.weights, k)
+             for wall in (outer, inner) for band in wall for piece, k in enumerate(knots)]
     z0, z1 = float(outer[0].first[0][0, 2]), float(outer[-1].last[0][0, 2])
-    sew.Add(_cap(outer[0].first, inner[0].first, knots, z0))
-    sew.Add(_cap(outer[-1].last, inner[-1].last, knots, z1))
-    sew.Perform()
-    shell = sew.SewedShape()
-    if shell.ShapeType() != TopAbs_SHELL:
-        raise GeometryError(f"{what}: sewing gave {shell.ShapeType()}, not one shell")
-    solid = BRepBuilderAPI_MakeSolid(TopoDS.Shell_s(shell)).Solid()
-    BRepLib.OrientClosedSolid_s(solid)
-    return Solid(solid)
+    faces += [_cap(outer[0].first, inner[0].first, knots, z0), _cap(outer[-1].last, inner[-1].last, knots, z1)]
+    return sewn_solid(faces, what, SEW_TOLERANCE)
 
 
 def ball_solids(centers: np.ndarray, diameter: float) -> list[Solid]:

@@ -18,8 +18,8 @@ from gearcad.cad.sketch import Curve2D, closed_wire
 from gearcad.errors import GeometryError
 from gearcad.occ import count_solids, is_valid, sub_shapes, volume
 
-__all__ = ["circle_wire", "count_solids", "cut_all", "extrude", "hole_circles", "is_valid", "ruled_ring", "sub_shapes",
-           "volume"]
+__all__ = ["circle_wire", "count_solids", "cut_all", "extrude", "hole_circles", "is_valid", "ruled_ring", "sewn_solid",
+           "sub_shapes", "volume"]
 
 
 def extrude(face: Face, z0: float, height: float) -> Solid:
@@ -49,10 +49,15 @@ def ruled_ring(outer0: Sequence[Curve2D], inner0: Sequence[Curve2D], outer1: Seq
     """
     wo0, wo1, wi0, wi1 = (closed_wire(c).moved(Location((0.0, 0.0, z)))
                           for c, z in ((outer0, z0), (outer1, z1), (inner0, z0), (inner1, z1)))
-    sew = BRepBuilderAPI_Sewing(1e-6)
-    for sh in (_ruled_shell(wo0, wo1, f"{what} outside"), _ruled_shell(wi0, wi1, f"{what} inside"),
-               Face(wo0, [wi0]).wrapped, Face(wo1, [wi1]).wrapped):
-        sew.Add(sh)
+    return sewn_solid([_ruled_shell(wo0, wo1, f"{what} outside"), _ruled_shell(wi0, wi1, f"{what} inside"),
+                       Face(wo0, [wi0]).wrapped, Face(wo1, [wi1]).wrapped], what)
+
+
+def sewn_solid(faces: Sequence, what: str, tolerance: float = 1e-6) -> Solid:
+    """The closed solid bounded by ``faces`` (``TopoDS`` faces or shells whose edges meet within ``tolerance``)."""
+    sew = BRepBuilderAPI_Sewing(tolerance)
+    for f in faces:
+        sew.Add(f)
     sew.Perform()
     shell = sew.SewedShape()
     if shell.ShapeType() != TopAbs_SHELL:
