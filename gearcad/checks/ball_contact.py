@@ -38,10 +38,10 @@ from OCP.gp import gp_Pnt
 from OCP.TopAbs import TopAbs_FACE
 from scipy.spatial import cKDTree
 
-from gearcad.cad.solids import sub_shapes
 from gearcad.checks import require
 from gearcad.geometry.ball_bearing import normal_offsets
 from gearcad.geometry.kinematics import Deformation
+from gearcad.occ import sub_shapes
 
 __all__ = ["RACES", "ball_contacts", "ball_findings", "built_balls", "groove_surfaces"]
 
