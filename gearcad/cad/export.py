@@ -394,7 +394,7 @@ def mesh(shape: Shape, linear: float, angular_rad: float) -> None:
     edge discretisation of the first (shared edges), so the mesh stays
     watertight; the mesh checks (watertight, winding, volume, section) run on
     every build. Spherical faces (the wave generator's balls) are meshed first,
-    finer (:data:`SPHERE_DEFLECTION`); instances of one ball share its mesh.
+    finer (:data:`SPHERE_DEFLECTION`).
     """
     BRepTools.Clean_s(shape.wrapped)
     planar: list[TopoDS_Face] = []

@@ -33,8 +33,8 @@ are: its bore beside the groove leaves the straight cone between the rear and
 front sections by up to ``a`` times the cone's slope (``a w0 / L``, 9 um for
 the default drive), a surface nothing touches.
 
-Balls: one sphere, placed by location at every centre (one shape shared by
-all, meshed once, written once to STEP). The cage: a prismatic ring on the
+Balls: a sphere at every centre, each its own shape (instances of one shape
+would reach STEP as one product under one name). The cage: a prismatic ring on the
 ball track with one cylindrical pocket per ball along the track normal (one
 boolean with every pocket).
 
@@ -248,9 +248,9 @@ def ring_solid(outer: Sequence[Band], inner: Sequence[Band], knots: Sequence[np.
 
 
 def ball_solids(centers: np.ndarray, diameter: float) -> list[Solid]:
-    """One sphere of ``diameter`` at each centre (n, 3), all instances of the same shape."""
-    ball = Solid.make_sphere(diameter / 2)
-    return [ball.moved(Location(tuple(map(float, c)))) for c in centers]
+    """One sphere of ``diameter`` at each centre (n, 3), each its own shape: located instances of one sphere
+    would be written to STEP as one product, every ball under the last ball's name."""
+    return [Solid.make_sphere(diameter / 2).moved(Location(tuple(map(float, c)))) for c in centers]
 
 
 def cage_solid(loops: OffsetLoops, track_offset: float, thickness: float, z_ball: float, width: float,

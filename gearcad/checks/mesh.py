@@ -134,44 +134,26 @@ def section_check(part: DrivePart, mesh, tolerance: float) -> dict[str, Any]:
             "radius_band_mm": [float(r_prof.min() - margin), float(r_prof.max() + margin)]}
 
 
-def _solid_mesh(solid) -> tuple[np.ndarray, np.ndarray]:
-    """Vertices and triangles of one (unlocated) solid's B-rep triangulation, degenerate triangles dropped as the
-    STL writer drops them."""
-    verts, tris, base = [], [], 0
-    for face in sub_shapes(solid, TopAbs_FACE):
-        loc = TopLoc_Location()
-        tri = BRep_Tool.Triangulation_s(face, loc)
-        require(tri is not None, "a face has no triangulation")
-        trsf = loc.Transformation()
-        for i in range(1, tri.NbNodes() + 1):
-            p = tri.Node(i).Transformed(trsf)
-            verts.append((p.X(), p.Y(), p.Z()))
-        flip = face.Orientation() == TopAbs_REVERSED
-        for i in range(1, tri.NbTriangles() + 1):
-            a, b, c = tri.Triangle(i).Get()
-            tris.append((base + a - 1, base + c - 1, base + b - 1) if flip
-                        else (base + a - 1, base + b - 1, base + c - 1))
-        base += tri.NbNodes()
-    v, t = np.array(verts), np.array(tris)
-    return v, t[~degenerate_triangles(v[t])]
-
-
 def solid_meshes(shape) -> list:
-    """One trimesh per solid of ``shape`` from its current B-rep triangulation (touching solids stay apart).
-
-    Solids that are placed instances of one shape (the wave generator's balls) share its triangulation: it is
-    read once and moved by each instance's location.
-    """
+    """One trimesh per solid of ``shape`` from its current B-rep triangulation (touching solids stay apart);
+    degenerate triangles are dropped as the STL writer drops them."""
     out = []
-    seen: list[tuple[Any, tuple[np.ndarray, np.ndarray]]] = []  # (unlocated solid, its mesh)
     for solid in sub_shapes(shape.wrapped, TopAbs_SOLID):
-        bare = solid.Located(TopLoc_Location())
-        known = next((m for s, m in seen if s.IsSame(bare)), None)
-        if known is None:
-            known = _solid_mesh(bare)
-            seen.append((bare, known))
-        v, t = known
-        trsf = solid.Location().Transformation()
-        m = np.array([[trsf.Value(i, j) for j in (1, 2, 3, 4)] for i in (1, 2, 3)])
-        out.append(trimesh.Trimesh(v @ m[:, :3].T + m[:, 3], t, process=True))
+        verts, tris, base = [], [], 0
+        for face in sub_shapes(solid, TopAbs_FACE):
+            loc = TopLoc_Location()
+            tri = BRep_Tool.Triangulation_s(face, loc)
+            require(tri is not None, "a face has no triangulation")
+            trsf = loc.Transformation()
+            for i in range(1, tri.NbNodes() + 1):
+                p = tri.Node(i).Transformed(trsf)
+                verts.append((p.X(), p.Y(), p.Z()))
+            flip = face.Orientation() == TopAbs_REVERSED
+            for i in range(1, tri.NbTriangles() + 1):
+                a, b, c = tri.Triangle(i).Get()
+                tris.append((base + a - 1, base + c - 1, base + b - 1) if flip
+                            else (base + a - 1, base + b - 1, base + c - 1))
+            base += tri.NbNodes()
+        v, t = np.array(verts), np.array(tris)
+        out.append(trimesh.Trimesh(v, t[~degenerate_triangles(v[t])], process=True))
     return out
