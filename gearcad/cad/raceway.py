@@ -50,7 +50,7 @@ from dataclasses import dataclass
 import numpy as np
 from build123d import Location, Solid
 from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeFace
-from OCP.BRepPrimAPI import BRepPrimAPI_MakeCylinder
+from OCP.BRepPrimAPI import BRepPrimAPI_MakeCylinder, BRepPrimAPI_MakeSphere
 from OCP.Geom import Geom_BSplineSurface
 from OCP.gp import gp_Ax2, gp_Dir, gp_Pnt
 from OCP.TColgp import TColgp_Array2OfPnt
@@ -248,9 +248,10 @@ def ring_solid(outer: Sequence[Band], inner: Sequence[Band], knots: Sequence[np.
 
 
 def ball_solids(centers: np.ndarray, diameter: float) -> list[Solid]:
-    """One sphere of ``diameter`` at each centre (n, 3), each its own shape: located instances of one sphere
-    would be written to STEP as one product, every ball under the last ball's name."""
-    return [Solid.make_sphere(diameter / 2).moved(Location(tuple(map(float, c)))) for c in centers]
+    """One sphere of ``diameter`` at each centre (n, 3), each its own shape with its geometry in place (no
+    location): located instances of one sphere reach STEP as one product under the last ball's name, and a
+    located solid is written differently in the part and the assembly file."""
+    return [Solid(BRepPrimAPI_MakeSphere(gp_Pnt(*map(float, c)), diameter / 2).Shape()) for c in centers]
 
 
 def cage_solid(loops: OffsetLoops, track_offset: float, thickness: float, z_ball: float, width: float,
