@@ -98,7 +98,7 @@ def test_assembly_names_and_colours(built):
         assert count_solids(c) == rep["parts"][name]["solids"]
     wg = {c.label: c for c in children["wave_generator"].children}
     balls = rep["wave_generator"]["ball_bearing"]["ball_count"]
-    assert sorted(wg) == ["hub", "inner_race", "outer_race"] + [f"ball_{i + 1:02d}" for i in range(balls)]
+    assert sorted(wg) == sorted(["hub", "inner_race", "outer_race"] + [f"ball_{i + 1:02d}" for i in range(balls)])
     assert tuple(wg["inner_race"].color)[:3] != tuple(wg["hub"].color)[:3]
     assert sum(volume(c) for c in wg.values()) == pytest.approx(rep["parts"]["wave_generator"]["volume_mm3"], rel=1e-6)
 
@@ -132,6 +132,8 @@ def test_balls_read_back_from_step_and_stl(built):
     spherical face, its radius) and STL (trimesh: connected pieces of the mesh shaped like a ball of that size)."""
     import numpy as np
     from OCP.BRepAdaptor import BRepAdaptor_Surface
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
     from OCP.GeomAbs import GeomAbs_Sphere
     from OCP.TopAbs import TopAbs_FACE, TopAbs_SOLID
 
@@ -156,11 +158,18 @@ def test_balls_read_back_from_step_and_stl(built):
     assert np.allclose(2 * np.array(radii), d, atol=1e-9)
     assert sum(name.startswith("ball_") for name in names) == n
     mesh = trimesh.load(a / "stl" / "wave_generator.stl", force="mesh")
-    pieces = mesh.split(only_watertight=False)
+    adj = mesh.face_adjacency  # the mesh's connected pieces (scipy), their size and volume (closed triangle sums)
+    graph = coo_matrix((np.ones(len(adj)), (adj[:, 0], adj[:, 1])), shape=(len(mesh.faces),) * 2)
+    count, label = connected_components(graph, directed=False)
     tol = rep["export"]["stl_linear_tolerance_mm"]
     ball_volume = np.pi * d**3 / 6
-    balls = [p for p in pieces if np.all(np.abs(p.extents - d) <= 2 * tol) and abs(p.volume / ball_volume - 1) < 0.02]
-    assert len(pieces) == 3 + n and len(balls) == n  # hub, races: the other three pieces
+    balls = 0
+    for k in range(count):
+        tri = mesh.triangles[label == k]
+        extents = tri.reshape(-1, 3).max(axis=0) - tri.reshape(-1, 3).min(axis=0)
+        vol = np.einsum("ij,ij->i", tri[:, 0], np.cross(tri[:, 1], tri[:, 2])).sum() / 6
+        balls += bool(np.all(np.abs(extents - d) <= 2 * tol) and abs(vol / ball_volume - 1) < 0.02)
+    assert count == 3 + n and balls == n  # hub, races: the other three pieces
 
 
 FREECAD_SCRIPT = """
