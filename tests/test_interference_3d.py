@@ -361,7 +361,8 @@ def test_deformed_rim_step(small_drive, tmp_path):
     check_step("flexspline_deformed", rim, info["volume_mm3"], 1, label="flexspline_deformed")
     asm = step_summary(str(tmp_path / "step" / "assembly_deformed.step"))
     total = info["volume_mm3"] + _volume(parts.rigid_spline) + _volume(parts.wave_generator)
-    check_step("assembly_deformed", asm, total, 5, children=["flexspline_deformed", "rigid_spline", "wave_generator"])
+    solids = 1 + parts.rigid_spline.expected_solids + parts.wave_generator.expected_solids  # the balls are solids
+    check_step("assembly_deformed", asm, total, solids, children=["flexspline_deformed", "rigid_spline", "wave_generator"])
     # the rim is deformed and coned: along the major axis (turned by omega) the front face reaches w0 further
     # out than round; across the minor axis the widest section is the rear one, pulled in by only (L - b) / L w0
     bb = _box(tmp_path / "step" / "flexspline_deformed.step", omega)
