@@ -59,10 +59,11 @@ def test_structure_check_reports_what_the_shape_transfer_reads(drive_parts, tmp_
     names = [p.name for p in drive_parts]
     ours = _read(paths, names)
     occ = step_summary(str(paths["assembly"]))  # the full transfer, as the build did before
+    solids = sum(p.expected_solids for p in drive_parts)  # the wave generator's balls are solids of their own
     assert math.isclose(ours["volume_mm3"], occ["volume_mm3"], rel_tol=1e-9)
     assert (ours["solids"], ours["valid"], ours["label"], ours["children"]) == \
-        (occ["solids"], occ["valid"], occ["label"], occ["children"]) == (4, True, "harmonic_drive", names)
-    check_step("assembly", ours, occ["volume_mm3"], 4, label="harmonic_drive", children=names)
+        (occ["solids"], occ["valid"], occ["label"], occ["children"]) == (solids, True, "harmonic_drive", names)
+    check_step("assembly", ours, occ["volume_mm3"], solids, label="harmonic_drive", children=names)
 
 
 def _entity_of(data: bytes, product: str, kind: bytes) -> int:
