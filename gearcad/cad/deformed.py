@@ -150,8 +150,10 @@ def deformed_rim(design, flexspline: DrivePart, omega: float = 0.0, field=None) 
         "wave_generator_deg": math.degrees(omega),
         "z_range_mm": [rim.z0, rim.z1],
         "volume_mm3": vol,
-        "undeformed_volume_mm3": undeformed,
-        "section_volume_mm3": b * (a0 + 4 * am + a1) / 6.0,
+        # polygon sums over ~1e5 points differ at ~1e-12 relative between runs (the solid and its files do not);
+        # 1e-4 mm3 keeps report.json reproducible and is far below the checks' tolerances
+        "undeformed_volume_mm3": round(undeformed, 4),
+        "section_volume_mm3": round(b * (a0 + 4 * am + a1) / 6.0, 4),
         "valid": is_valid(solid),
         "solids": count_solids(solid),
         "spline_deviation_mm": max(d0, d1),
