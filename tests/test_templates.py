@@ -6,15 +6,18 @@ import csv
 import json
 import re
 import shutil
+from pathlib import Path
 
 import pytest
 
 from gearcad.config import load_config, template_names, template_path
 from gearcad.geometry.chain import compute_profiles
+from gearcad.output import digest_differences, file_digests
 from gearcad.report.meshing_section import meshing_analysis
 from tests.test_cli import run
 
 TEMPLATES = template_names()
+OUTPUT_HASHES = Path(__file__).parent / "output_hashes.json"  # scripts/update_output_hashes.py writes it
 # fifty warns "2D meshing: at some wave-generator angle no tooth is in contact within 0.0040 mm" with its fixed
 # rigid.flank_allowance = 0.023; the automatic allowance (rigid.flank_allowance = "auto") is what fixes it, so
 # the known failure is expected only while the template keeps a fixed number (strict: no silent pass either).
@@ -55,6 +58,11 @@ def test_template_builds_and_passes_its_own_verdicts(name, tmp_path):
     out = tmp_path / name
     r = run("build", str(template_path(name)), "--out", str(out), "--strict")
     assert r.returncode == 0 and "warning" not in r.stderr, r.stderr[-2000:]
+    # behaviour unchanged: every file the same bytes as recorded (report.json without its wall times), compared
+    # before `gearcad slice` adds to the folder
+    diff = digest_differences(json.loads(OUTPUT_HASHES.read_text(encoding="utf-8"))[name], file_digests(out))
+    assert not diff, (f"{name}: {len(diff)} output files differ from tests/output_hashes.json: {diff[:12]}; if the "
+                      "change is intended, run scripts/update_output_hashes.py and say why in the commit")
     rep = json.loads((out / "report.json").read_text(encoding="utf-8"))
     failed = [c for c in rep["checks"] if not c["passed"]]
     assert not failed, failed
