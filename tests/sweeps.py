@@ -23,6 +23,7 @@ import numpy as np
 from gearcad.config import design_from_dict
 from gearcad.design import DriveDesign
 from gearcad.errors import DesignError
+from gearcad.geometry.chain import ProfileSet, compute_profiles
 from gearcad.geometry.curves import Profile, self_intersections
 
 SWEEP_SEED = int(os.environ.get("GEARCAD_SWEEP_SEED") or secrets.randbelow(2**31))
@@ -67,6 +68,16 @@ class SweepCase:
     def design(self) -> DriveDesign:
         """The design (raises DesignError where the inputs are invalid)."""
         return design_from_dict({k: dict(v) for k, v in self.tables.items()})
+
+    def profiles(self, errors: list[str]) -> ProfileSet | None:
+        """The design's profiles, or None after an input error (checked by :func:`check_design_error`) that is
+        recorded in ``errors`` as ``"index: message"``."""
+        try:
+            return compute_profiles(self.design())
+        except DesignError as err:
+            check_design_error(err)
+            errors.append(f"{self.index}: {err}")
+            return None
 
     def toml(self) -> str:
         lines = []

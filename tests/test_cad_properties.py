@@ -30,10 +30,8 @@ from gearcad.cad.export import write_stl
 from gearcad.cad.solids import count_solids, is_valid, volume
 from gearcad.checks.folder import design_volumes, vertices_on_outline
 from gearcad.checks.mesh import check_mesh, count_teeth, load_mesh, section_points, toothed_points
-from gearcad.errors import DesignError
-from gearcad.geometry.chain import compute_profiles
 from gearcad.geometry.curves import rotate
-from tests.sweeps import check_design_error, random_case
+from tests.sweeps import random_case
 
 pytestmark = pytest.mark.cad
 
@@ -90,11 +88,8 @@ def test_random_designs_build_valid_solids(tmp_path):
         case = random_case(CAD_SEED, index)
         case.tables["rigid"]["profile"] = "theoretical" if index % 2 else "fitted"
         drawn += 1
-        try:
-            ps = compute_profiles(case.design())
-        except DesignError as err:
-            check_design_error(err)
-            errors.append(f"{index}: {err}")
+        ps = case.profiles(errors)
+        if ps is None:
             continue
         folder = tmp_path / str(index)
         folder.mkdir()

@@ -138,11 +138,8 @@ def test_random_designs_are_interference_free_after_the_allowance():
     failures, errors, valid = [], [], 0
     for index in range(1000, 1000 + 3 * MESHING_DESIGNS):
         case = random_case(SWEEP_SEED, index, allowance="auto", angles=MESHING_ANGLES)
-        try:
-            ps = compute_profiles(case.design())
-        except DesignError as err:
-            check_design_error(err)
-            errors.append(f"{case.index}: {err}")
+        ps = case.profiles(errors)
+        if ps is None:
             continue
         try:
             check_meshing(ps)
