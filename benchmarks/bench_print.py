@@ -14,20 +14,14 @@ Rows (wall seconds, median of --repeat runs after a cold one, imports excluded):
 from __future__ import annotations
 
 import argparse
-import statistics
+import sys
 import tempfile
-import time
 from pathlib import Path
 
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
 
-def _timed(fn, repeat: int) -> float:
-    fn()  # cold
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+from benchmarks.run_all import _median_seconds as _timed  # noqa: E402 - after the tree is put first on the path
 
 
 def main() -> None:
