@@ -8,6 +8,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import gearcad.lazy_sklearn  # noqa: F401 - first: build123d (imported below) finds the scikit-learn stand-in
+
+# isort: split
+
 from gearcad.cad.cutter import build_cutter
 from gearcad.cad.flexspline import build_flexspline
 from gearcad.cad.part import PART_NAMES, DrivePart

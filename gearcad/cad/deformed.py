@@ -37,7 +37,7 @@ from gearcad.cad.assembly import assembly
 from gearcad.cad.export import StepOptions, write_step
 from gearcad.cad.part import DrivePart
 from gearcad.cad.sectors import split_toothed_faces
-from gearcad.cad.sketch import Curve2D, approximate_points, dense_polyline_distance, loop_splines
+from gearcad.cad.sketch import Curve2D, approximate_points, curve_points, dense_polyline_distance, loop_splines
 from gearcad.cad.solids import count_solids, is_valid, ruled_ring, volume
 from gearcad.cad.tessellate import pitch_samples
 from gearcad.errors import GeometryError
@@ -98,23 +98,21 @@ class DeformedRim:
         reference = self._move(self.reference, z)  # the deformed curves, REFINE times denser
         n, nr = self.n_pitch, self.n_ref
         bounds, rb = [*self.starts, n], [*self.ref_starts, nr]
-        out, dev = [], 0.0
+        out, refs = [], []
         for k in range(self.teeth):
             for i in range(len(self.starts)):
                 idx = np.arange(k * n + bounds[i], k * n + bounds[i + 1] + 1) % len(outline)
-                c = approximate_points(outline[idx], self.tol, f"deformed_{k}_{i}")
-                out.append(c)
-                ridx = np.arange(k * nr + rb[i], k * nr + rb[i + 1] + 1) % len(reference)
-                dev = max(dev, _deviation(c, reference[ridx]))
+                out.append(approximate_points(outline[idx], self.tol, f"deformed_{k}_{i}"))
+                refs.append(reference[np.arange(k * nr + rb[i], k * nr + rb[i + 1] + 1) % len(reference)])
         pieces = loop_splines(bore, BORE_PIECES, self.tol, "deformed_bore")
-        dev = max([dev] + [_deviation(c, pts) for c, pts in pieces])
+        dev = _deviation(out + [c for c, _ in pieces], refs + [pts for _, pts in pieces])
         return out, [c for c, _ in pieces], dev
 
 
-def _deviation(c: Curve2D, reference: np.ndarray) -> float:
-    """Largest distance of dense points of the deformed curve from the spline (sampled 4x denser; mm)."""
-    on = c.points(np.linspace(0.0, 1.0, 4 * len(reference)))
-    return float(dense_polyline_distance(reference, on).max())
+def _deviation(curves: list[Curve2D], references: list[np.ndarray]) -> float:
+    """Largest distance of dense points of each deformed curve from its spline (sampled 4x denser; mm)."""
+    on = curve_points(curves, [np.linspace(0.0, 1.0, 4 * len(r)) for r in references])
+    return max(float(dense_polyline_distance(r, p).max()) for r, p in zip(references, on, strict=True))
 
 
 def deformed_rim(design, flexspline: DrivePart, omega: float = 0.0, field=None) -> DrivePart:

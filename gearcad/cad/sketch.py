@@ -53,11 +53,13 @@ from gearcad.geometry.curves import (
     wrap_angle,
 )
 
-__all__ = ["Arc2D", "BSpline2D", "Curve2D", "Line2D", "ToothSketch", "approximate_points", "closed_wire",
-           "circle_curve", "dense_polyline_distance", "loop_splines", "planar_face", "signed_area", "sketch_profile",
-           "toothed_wire"]
+__all__ = ["Arc2D", "BSpline2D", "Curve2D", "Line2D", "ToothSketch", "approximate_points", "bspline_points",
+           "circle_curve", "closed_wire", "curve_points", "dense_polyline_distance", "loop_splines", "planar_face",
+           "signed_area", "sketch_profile", "toothed_wire"]
 
 _MIRROR = np.array([-1.0, 1.0])
+_EVAL_CHUNK = 4096  # points per block of the vectorised B-spline evaluation
+_KERNEL_POINTS = 8  # up to this many points of one B-spline, one kernel call each is cheaper than the vectorised pass
 
 
 class _Curve:
@@ -183,12 +185,22 @@ class BSpline2D(_Curve):
         return self.occ
 
     def points(self, u: np.ndarray) -> np.ndarray:
-        """Points at normalised parameters ``u`` in [0, 1] (of the kernel curve's parameter range)."""
+        """Points at normalised parameters ``u`` in [0, 1] (of the kernel curve's parameter range).
+
+        The same numbers, bit for bit, as the kernel curve's ``Value``: a few points (end points) from the kernel,
+        more at once by :func:`bspline_points`.
+        """
         u = np.atleast_1d(np.asarray(u, dtype=float))
+        if len(u) > _KERNEL_POINTS:
+            return bspline_points([self], [u])[0]
         curve = self.geom()
         t0, t1 = curve.FirstParameter(), curve.LastParameter()
-        value = curve.Value  # one kernel call and one tuple per point: the checks evaluate millions
-        return np.array([value(t).Coord() for t in (t0 + u * (t1 - t0)).tolist()], dtype=float).reshape(-1, 3)[:, :2]
+        return np.array([curve.Value(t).Coord()[:2] for t in (t0 + u * (t1 - t0)).tolist()], dtype=float).reshape(-1, 2)
+
+    def flat_knots(self) -> np.ndarray:
+        """The knot vector as the kernel curve holds it (each knot repeated by its multiplicity)."""
+        uniq, mult = _knots_mults(np.asarray(self.knots))
+        return np.repeat(np.asarray(uniq, dtype=float), mult)
 
     def rotated(self, angle: float) -> BSpline2D:
         return BSpline2D(rotate(self.poles, angle), self.knots, self.degree, self.label)
@@ -206,6 +218,67 @@ class BSpline2D(_Curve):
 
 Curve2D = Line2D | Arc2D | BSpline2D
 """One planar edge as plain numbers (mm, rad): what the sketches, the DXF writer and the checks share."""
+
+
+def bspline_points(curves: Sequence[BSpline2D], params: Sequence[np.ndarray]) -> list[np.ndarray]:
+    """Points of each B-spline at its normalised parameters (in [0, 1]), all curves of one degree at once.
+
+    De Boor's algorithm with OpenCASCADE's operation order (``BSplCLib::Eval``: the span's poles blended in
+    place, ``p = p * x + (1 - x) * p_next`` with ``x = (k_right - t) / (k_right - k_left)``) and its span
+    choice (the span whose first knot is the last one <= t, the last span at the end), vectorised over every
+    point: the same bits as ``Geom_BSplineCurve.Value`` (tests/test_sketch_eval.py compares millions of
+    points), without a kernel call per point.
+    """
+    out: list[np.ndarray] = [np.empty((0, 2)) for _ in curves]
+    by_degree: dict[int, list[int]] = {}
+    for k, c in enumerate(curves):
+        by_degree.setdefault(int(c.degree), []).append(k)
+    for deg, members in by_degree.items():
+        knots, poles, ts, kspans, pspans = [], [], [], [], []
+        k_off = p_off = 0
+        for k in members:
+            c = curves[k]
+            flat = c.flat_knots()
+            u = np.atleast_1d(np.asarray(params[k], dtype=float))
+            t = flat[0] + u * (flat[-1] - flat[0])
+            span = np.clip(np.searchsorted(flat, t, side="right") - 1, deg, len(flat) - deg - 2)
+            ts.append(t)
+            knots.append(flat)
+            poles.append(np.asarray(c.poles, dtype=float))
+            if len(flat) != len(c.poles) + deg + 1:
+                raise GeometryError(f"{c.label}: {len(flat)} knots for {len(c.poles)} poles of degree {deg}")
+            kspans.append(span + k_off)  # each point's span in the stacked knots; its last pole has its index
+            pspans.append(span + p_off)
+            k_off += len(flat)
+            p_off += len(c.poles)
+        all_k, all_p, t = np.concatenate(knots), np.concatenate(poles), np.concatenate(ts)
+        kspan, pspan = np.concatenate(kspans), np.concatenate(pspans)
+        sizes = [len(x) for x in ts]
+        pts = np.empty((len(t), 2))
+        for lo in range(0, len(t), _EVAL_CHUNK):  # rows of one coordinate, contiguous: cache-sized blocks
+            sl = slice(lo, lo + _EVAL_CHUNK)
+            tk = t[sl]
+            knot = all_k[kspan[sl] + np.arange(1 - deg, deg + 1)[:, None]]  # (2 deg, points) around the span
+            px, py = np.moveaxis(all_p[pspan[sl] + np.arange(-deg, 1)[:, None]], 2, 0)  # (deg + 1, points) each
+            for level in range(deg):
+                for i in range(deg - level):
+                    right, left = knot[deg + i], knot[level + i]
+                    x = (right - tk) / (right - left)
+                    y = 1 - x
+                    px[i] = px[i] * x + y * px[i + 1]
+                    py[i] = py[i] * x + y * py[i + 1]
+            pts[sl, 0], pts[sl, 1] = px[0], py[0]
+        for k, chunk in zip(members, np.split(pts, np.cumsum(sizes)[:-1]), strict=True):
+            out[k] = chunk
+    return out
+
+
+def curve_points(curves: Sequence[Curve2D], params: Sequence[np.ndarray]) -> list[np.ndarray]:
+    """``curve.points(u)`` of each curve and its parameters, the B-splines evaluated together
+    (:func:`bspline_points`; the same numbers as one curve at a time)."""
+    splines = {k: c for k, c in enumerate(curves) if isinstance(c, BSpline2D)}
+    batch = dict(zip(splines, bspline_points(list(splines.values()), [params[k] for k in splines]), strict=True))
+    return [batch[k] if k in batch else c.points(u) for k, (c, u) in enumerate(zip(curves, params, strict=True))]
 
 
 def _made(mk: BRepBuilderAPI_MakeEdge, curve: Curve2D) -> TopoDS_Edge:

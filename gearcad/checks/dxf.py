@@ -10,7 +10,7 @@ import ezdxf
 import numpy as np
 
 from gearcad.cad.part import DrivePart
-from gearcad.cad.sketch import Arc2D, Line2D
+from gearcad.cad.sketch import Arc2D, Line2D, curve_points
 from gearcad.checks import require
 
 __all__ = ["check_dxf", "outline_length"]
@@ -18,14 +18,16 @@ __all__ = ["check_dxf", "outline_length"]
 
 def outline_length(part: DrivePart) -> float:
     """Total length of the part's section loops, from the sketch curves (mm)."""
+    curves = [c for loop in part.outline for c in loop]
+    sampled = [c for c in curves if not isinstance(c, Arc2D)]
+    points = dict(zip(map(id, sampled), curve_points(  # every B-spline evaluated at once
+        sampled, [np.linspace(0.0, 1.0, 2 if isinstance(c, Line2D) else 200) for c in sampled]), strict=True))
     total = 0.0
-    for loop in part.outline:
-        for c in loop:
-            if isinstance(c, Arc2D):
-                total += abs(c.a1 - c.a0) * c.radius
-            else:
-                p = c.points(np.linspace(0.0, 1.0, 2 if isinstance(c, Line2D) else 200))
-                total += float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1)))
+    for c in curves:
+        if isinstance(c, Arc2D):
+            total += abs(c.a1 - c.a0) * c.radius
+        else:
+            total += float(np.sum(np.linalg.norm(np.diff(points[id(c)], axis=0), axis=1)))
     return total
 
 
