@@ -20,7 +20,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import signal
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
@@ -134,6 +133,10 @@ class BuildContext:
     progress: Progress = lambda event: None
     timings: dict[str, float | list[float]] = field(default_factory=dict)
     cpu: dict[str, float] = field(default_factory=dict)  # CPU seconds of each stage (and of each forked child)
+    # [name, start s, end s, process] of every stage and forked child, from ``origin`` (report.json timings.timeline)
+    timeline: list[list[Any]] = field(default_factory=list)
+    origin: float = field(default_factory=time.perf_counter)
+    where: str = "main"  # the process the stages run in: "main" or the key of a Beside child
     profiles: ProfileSet | None = None
     roots: dict[str, RootCurvature] | None = None
     meshing: dict[str, Any] | None = None
@@ -234,9 +237,10 @@ class Beside:
 
     def _child(self, ctx: BuildContext) -> dict[str, Any]:
         ctx.progress = _silent
-        ctx.timings, ctx.cpu = {}, {}
+        ctx.timings, ctx.cpu, ctx.timeline, ctx.where = {}, {}, [], self.key
         run_stages(ctx, self.stages)
-        return {"fields": {f: getattr(ctx, f) for f in self.fields}, "timings": ctx.timings, "cpu": ctx.cpu}
+        return {"fields": {f: getattr(ctx, f) for f in self.fields}, "timings": ctx.timings, "cpu": ctx.cpu,
+                "timeline": ctx.timeline}
 
 
 @dataclass
@@ -259,8 +263,16 @@ class Join:
             setattr(ctx, f, value)
         ctx.timings.update(out["timings"])
         ctx.cpu.update(out["cpu"])
-        ctx.timings[f"{self.beside.key}: in the child"] = round(job.seconds, 4)
-        ctx.cpu[f"{self.beside.key}: in the child"] = round(job.cpu_seconds, 4)
+        ctx.timeline += out["timeline"]
+        _record_child(ctx, self.beside.key, job)
+
+
+def _record_child(ctx: BuildContext, key: str, job: Forked) -> None:
+    """A forked child's wall and CPU seconds in ``timings`` and its span in the timeline."""
+    ctx.timings[f"{key}: in the child"] = round(job.seconds, 4)
+    ctx.cpu[f"{key}: in the child"] = round(job.cpu_seconds, 4)
+    ctx.timeline.append([f"{key}: in the child", round(job.started - ctx.origin, 3),
+                         round(job.started + job.seconds - ctx.origin, 3), key])
 
 
 def _silent(event: StageEvent) -> None:
@@ -277,6 +289,7 @@ def run_stages(ctx: BuildContext, stages: Sequence[Stage]) -> None:
         t1 = time.perf_counter()
         ctx.timings[stage.name] = round(t1 - t0, 4)
         ctx.cpu[stage.name] = round(time.process_time() - c0, 4)
+        ctx.timeline.append([stage.name, round(t0 - ctx.origin, 3), round(t1 - ctx.origin, 3), ctx.where])
         ctx.progress(StageEvent(k, len(stages), stage.name, t1 - t_start, t1 - t0))
 
 
@@ -503,19 +516,41 @@ class Interference3D:
         ctx.rim_meshes = result.pop("rim_meshes")
         # wall times belong in ``timings``: the rest of report.json is the same bytes on every run
         if job is not None:
-            ctx.timings["interference 3d: in the child"] = round(job.seconds, 4)
-            ctx.cpu["interference 3d: in the child"] = round(job.cpu_seconds, 4)
+            _record_child(ctx, "interference 3d", job)
         ctx.timings["interference 3d: meshes"] = round(result["mesh"].pop("build_seconds"), 4)
         ctx.timings["interference 3d: per angle"] = [round(s, 4) for s in result.pop("seconds")]
         ctx.interference_3d = result
 
 
-def _write_deformed(ctx: BuildContext) -> dict[str, Any]:
-    from gearcad.cad.deformed import write_deformed  # OCC: build only
+@dataclass
+class DeformedExport:
+    """What the deformed export's child hands back: the report section and its two STEP files read back."""
 
-    deformed = write_deformed(ctx.require_profiles(), ctx.require_parts(), ctx.layout, omega=0.0)
-    deformed["files"] = {k: ctx.layout.relative(v) for k, v in deformed["files"].items()}
-    return deformed
+    report: dict[str, Any]  # ctx.deformed
+    reread: dict[str, dict[str, Any]]  # step_summary of each file by path (gearcad.checks.step)
+    spans: list[list[Any]]  # the re-import workers' [name, start s, end s] (perf_counter)
+
+
+def _export_deformed(ctx: BuildContext) -> DeformedExport:
+    """The deformed rim and assembly written, each read back at once by a re-import worker forked from this process
+    (the deformed export's child) as soon as it is written: they need not wait for the main process to reach
+    :class:`ExportDeformed`, and the rim's read runs beside the assembly's writing."""
+    from gearcad.cad.deformed import write_deformed  # OCC: build only
+    from gearcad.checks.step import Reimport, start_reimport
+
+    layout, job = ctx.layout, Reimport([])
+
+    def reread(path: Path) -> None:
+        assembly = path == layout.deformed_assembly_step  # read by its structure, against its parts' files
+        workers = min(1, ctx.design.export.check_workers)  # 0: read here, at once
+        job.extend(start_reimport([] if assembly else [path], workers, [path] if assembly else []))
+
+    try:
+        report = write_deformed(ctx.require_profiles(), ctx.require_parts(), layout, omega=0.0, written=reread)
+        report["files"] = {k: layout.relative(v) for k, v in report["files"].items()}
+        return DeformedExport(report, job.results(), job.spans)
+    finally:
+        job.cancel()  # workers are left only when the export or a read failed
 
 
 class StartExportDeformed:
@@ -524,23 +559,24 @@ class StartExportDeformed:
     name = "export deformed: start"
 
     def run(self, ctx: BuildContext) -> None:
-        ctx.background["export deformed"] = Forked.start(lambda: _write_deformed(ctx))
+        ctx.background["export deformed"] = Forked.start(lambda: _export_deformed(ctx))
 
 
 class ExportDeformed:
-    """The deformed export's result (waits for :class:`StartExportDeformed`'s child, or runs it here); its two STEP
-    files are handed to re-import workers. Needs the B-rep volumes of :class:`CheckBrep`."""
+    """The deformed export's result (waits for :class:`StartExportDeformed`'s child, or runs it here) with its two
+    STEP files as read back by the child's re-import workers (their checks follow in :class:`CheckStep`). Needs
+    the B-rep volumes of :class:`CheckBrep`."""
 
     name = "export deformed"
 
     def run(self, ctx: BuildContext) -> None:
-        from gearcad.checks.step import start_reimport  # OCC: build only
-
         job = ctx.background.pop("export deformed", None)
-        ctx.deformed = deformed = job.result() if job is not None else _write_deformed(ctx)
+        out: DeformedExport = job.result() if job is not None else _export_deformed(ctx)
+        ctx.deformed = deformed = out.report
         if job is not None:
-            ctx.timings["export deformed: in the child"] = round(job.seconds, 4)
-            ctx.cpu["export deformed: in the child"] = round(job.cpu_seconds, 4)
+            _record_child(ctx, "export deformed", job)
+        ctx.timeline += [[name, round(t0 - ctx.origin, 3), round(t1 - ctx.origin, 3), "export deformed"]
+                         for name, t0, t1 in out.spans]
         parts, layout = ctx.require_parts(), ctx.layout
         rigid, wg, rim_volume = parts.rigid_spline, parts.wave_generator, deformed["volume_mm3"]
         ctx.step_expected += [
@@ -550,9 +586,8 @@ class ExportDeformed:
                             1 + rigid.expected_solids + wg.expected_solids, label="harmonic_drive_deformed",
                             children=["flexspline_deformed", "rigid_spline", "wave_generator"]),
         ]
-        if ctx.reimport is not None:
-            ctx.reimport.extend(start_reimport([layout.deformed_step], ctx.design.export.check_workers,
-                                               [layout.deformed_assembly_step]))
+        if ctx.reimport is not None:  # else CheckStep reads every file (these again)
+            ctx.reimport.done.update(out.reread)
 
 
 class StartStepReimport:
@@ -622,6 +657,8 @@ class CheckStep:
                                              ctx.design.export.check_workers,
                                              [e.path for e in ctx.step_expected if e.children is not None])
         back = job.results()
+        ctx.timeline += [[name, round(t0 - ctx.origin, 3), round(t1 - ctx.origin, 3), "re-import"]
+                         for name, t0, t1 in job.spans]
         unread = [e.key for e in ctx.step_expected if str(e.path) not in back]
         require(not unread, f"STEP files not re-imported: {unread}")
         by_key = {e.key: back[str(e.path)] for e in ctx.step_expected}
@@ -736,7 +773,8 @@ def _write_report(ctx: BuildContext) -> None:
                       "cpu": {"note": "CPU seconds per stage and forked child; process and children (forked checks, "
                                       "STEP writers and re-import workers) so far, this job or not", **ctx.cpu,
                               "process": round(t.user + t.system, 4),
-                              "children": round(t.children_user + t.children_system, 4)}}
+                              "children": round(t.children_user + t.children_system, 4)},
+                      "timeline": ctx.timeline}
     ctx.report = rep
     write_json(layout.report_json, rep)
     write_html(rep, layout.root)
@@ -813,11 +851,7 @@ def verify_folder(folder: Path, workers: int = 2) -> dict[str, Any]:
     try:
         run_stages(ctx, [CheckMeshes(), _CheckFolderFiles(rep, design_outlines(design, ps)), CheckStep()])
     finally:
-        for job in ctx.reimport.jobs:  # left only when an earlier check failed
-            if job.pid is not None:
-                os.kill(job.pid, signal.SIGKILL)
-                os.waitpid(job.pid, 0)
-            job.path.unlink(missing_ok=True)
+        ctx.reimport.cancel()  # workers are left only when an earlier check failed
     volumes.check_report(rep_path)
     return ctx.report
 

@@ -26,6 +26,7 @@ rigid spline).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -160,7 +161,8 @@ def deformed_assembly(rim: DrivePart, rigid_spline: DrivePart, wave_generator: D
     return assembly([rim, rigid_spline, wg], label="harmonic_drive_deformed")
 
 
-def write_deformed(ps, parts, folder: Path | OutputLayout, omega: float = 0.0) -> dict[str, Any]:
+def write_deformed(ps, parts, folder: Path | OutputLayout, omega: float = 0.0,
+                   written: Callable[[Path], None] = lambda path: None) -> dict[str, Any]:
     """Write ``step/flexspline_deformed.step`` and ``step/assembly_deformed.step`` under ``folder``.
 
     Args:
@@ -168,6 +170,7 @@ def write_deformed(ps, parts, folder: Path | OutputLayout, omega: float = 0.0) -
         parts: the built :class:`~gearcad.cad.DriveParts`.
         folder: output folder.
         omega: wave-generator angle relative to the rigid spline (rad).
+        written: called with each file's path as soon as it is written (the build starts reading it back).
 
     Returns:
         The rim's ``info`` plus file paths and sizes (for report.json).
@@ -179,6 +182,8 @@ def write_deformed(ps, parts, folder: Path | OutputLayout, omega: float = 0.0) -
     p_rim, p_asm = layout.deformed_step, layout.deformed_assembly_step
     options = StepOptions.of(ps.design.export)
     size_rim = write_step(rim.labelled(), p_rim, options)
+    written(p_rim)
     size_asm = write_step(deformed_assembly(rim, parts.rigid_spline, parts.wave_generator, omega), p_asm, options)
+    written(p_asm)
     return {**rim.info, "files": {"flexspline_deformed": str(p_rim), "assembly_deformed": str(p_asm)},
             "step_bytes": {"flexspline_deformed": size_rim, "assembly_deformed": size_asm}}

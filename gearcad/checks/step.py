@@ -21,6 +21,8 @@ guard is needed by callers).
 
 from __future__ import annotations
 
+import os
+import signal
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import partial
@@ -151,11 +153,22 @@ class Reimport:
 
     jobs: list[Forked]
     done: dict[str, dict[str, Any]] = field(default_factory=dict)
+    spans: list[list[Any]] = field(default_factory=list)  # each finished worker: [its files, start s, end s]
 
     def extend(self, other: Reimport) -> None:
         """Wait for ``other``'s workers too (files written later, read beside these)."""
         self.jobs += other.jobs
         self.done.update(other.done)
+        self.spans += other.spans
+
+    def cancel(self) -> None:
+        """Stop the workers still running (a check before failed) and remove their result files."""
+        for job in self.jobs:
+            if job.pid is not None:
+                os.kill(job.pid, signal.SIGKILL)
+                os.waitpid(job.pid, 0)
+            job.path.unlink(missing_ok=True)
+        self.jobs = []
 
     def results(self) -> dict[str, dict[str, Any]]:
         """:func:`step_summary` of every file, by path (waits for the workers).
@@ -164,10 +177,14 @@ class Reimport:
             CheckError: a worker failed (an unreadable file, a failed transfer) or died.
         """
         while self.jobs:
+            job = self.jobs.pop(0)
             try:
-                self.done.update(self.jobs.pop(0).result())
+                got = job.result()
             except Exception as exc:  # a failed check, a reader's exception, or the worker died (a crash)
                 raise CheckError(f"STEP re-import: {exc}") from exc
+            self.done.update(got)
+            self.spans.append([f"re-import {', '.join(Path(p).stem for p in got)}", job.started,
+                               job.started + job.seconds])
         return self.done
 
 
