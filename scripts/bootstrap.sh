@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Create (or reuse) the project's virtual environment in .venv and install gearcad into it.
-# Re-running is cheap: the install is skipped while pyproject.toml is unchanged.
+# Re-running is cheap: the install is skipped while pyproject.toml and constraints.txt are unchanged.
 # GEARCAD_VENV (default .venv) and GEARCAD_EXTRAS (default test) select another environment,
 # e.g. GEARCAD_VENV=.venv-cq GEARCAD_EXTRAS=test,cadquery for the cadquery one.
 set -euo pipefail
@@ -26,10 +26,11 @@ if [ ! -x "$VENV/bin/python" ]; then
     "$PY" -m venv "$VENV"
 fi
 stamp="$VENV/.gearcad-installed"
-want="$(sha256sum pyproject.toml | cut -d' ' -f1) $EXTRAS"
+# constraints.txt pins the exact versions the output snapshot was made with (see its header)
+want="$(cat pyproject.toml constraints.txt | sha256sum | cut -d' ' -f1) $EXTRAS"
 if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
     echo "installing gearcad[$EXTRAS] and its dependencies into $VENV" >&2
     "$VENV/bin/python" -m pip install --quiet --upgrade pip
-    "$VENV/bin/python" -m pip install --quiet -e ".[$EXTRAS]"
+    "$VENV/bin/python" -m pip install --quiet -c constraints.txt -e ".[$EXTRAS]"
     echo "$want" > "$stamp"
 fi
