@@ -437,6 +437,7 @@ class CheckMeshes:
     def run(self, ctx: BuildContext) -> None:
         import trimesh  # trimesh and OCC: the build's checks only (`gearcad profiles` loads neither)
 
+        from gearcad.checks.ball_files import check_ball_meshes
         from gearcad.checks.mesh import (
             check_mesh,
             load_mesh,
@@ -456,11 +457,13 @@ class CheckMeshes:
             multi = exp.solids > 1
             part = ctx.parts[name] if ctx.parts is not None else None
             if part is not None and multi:  # touching solids share STL vertices: check each solid's own mesh
-                sub = solid_meshes(part.shape)
+                sub = solid_meshes(part.shape, spheres=False)  # the balls: closed form on the STL, below
                 require(len(sub) == exp.solids, f"{name}: {len(sub)} meshed solids")
                 r.solid_meshes = [check_mesh(f"{name}[{i}]", m, _solid_volume(part.shape, i))
-                                  for i, m in enumerate(sub)]
+                                  for i, m in enumerate(sub) if m is not None]
             mc = check_mesh(stl_name, mesh, exp.volume_mm3, per_solid=multi, reference=exp.reference)
+            if part is not None and "ball_bearing" in part.info:
+                mc["balls"] = check_ball_meshes(stl, part, lin)
             watertight = mc.pop("watertight")
             r.stl_watertight = (watertight if watertight is not None or r.solid_meshes is None
                                 else all(m["watertight"] for m in r.solid_meshes))
@@ -479,11 +482,14 @@ class CheckDxf:
     name = "check dxf"
 
     def run(self, ctx: BuildContext) -> None:
+        from gearcad.checks.ball_files import check_ball_plane
         from gearcad.checks.dxf import check_dxf, outline_length  # ezdxf: only where a DXF file is checked
 
         for part in ctx.require_parts():
-            ctx.part_checks[part.name].dxf = check_dxf(ctx.layout.dxf(part.name), ctx.dxf_counts[part.name],
-                                                       outline_length(part))
+            dxf = ctx.part_checks[part.name].dxf = check_dxf(ctx.layout.dxf(part.name), ctx.dxf_counts[part.name],
+                                                             outline_length(part))
+            if "ball_bearing" in part.info:  # the ball plane: balls where the B-rep's are, touching both grooves
+                dxf["ball_plane"] = check_ball_plane(ctx.layout.dxf(part.name), part)
 
 
 def _interference(ctx: BuildContext) -> dict[str, Any]:

@@ -108,3 +108,26 @@ def test_cage_check_controls(monkeypatch, name, value, finding):
             -0.01 * d.ball_bearing.ball_diameter, abs=1e-4)
     else:
         assert r["race_interference"] and all(v < 0 for v in r["race_clearance_mm"].values())
+
+
+def test_cage_on_its_dxf_layer(caged, tmp_path):
+    """The caged drawing: the cage's two walls on layer CAGE, the ball plane still checked (and a drawing without
+    the CAGE layer refused for a caged wave generator: a control)."""
+    import ezdxf
+
+    from gearcad.cad.export import write_dxf
+    from gearcad.checks import CheckError
+    from gearcad.checks.ball_files import check_ball_plane
+
+    _, wg = caged
+    path = tmp_path / "wave_generator.dxf"
+    write_dxf(wg, path)
+    res = check_ball_plane(path, wg)
+    assert res["cage_entities"] == 2 * len(wg.loops["cage_outside"]) and res["balls"] == wg.info["ball_bearing"][
+        "ball_count"]
+    doc = ezdxf.readfile(str(path))
+    for e in doc.modelspace().query('*[layer=="CAGE"]'):
+        doc.modelspace().delete_entity(e)
+    doc.saveas(str(tmp_path / "no_cage.dxf"))
+    with pytest.raises(CheckError, match="0 entities on layer CAGE"):
+        check_ball_plane(tmp_path / "no_cage.dxf", wg)

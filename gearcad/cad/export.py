@@ -49,10 +49,12 @@ from OCP.BRepAdaptor import BRepAdaptor_Surface
 from OCP.BRepMesh import BRepMesh_IncrementalMesh
 from OCP.BRepTools import BRepTools
 from OCP.GeomAbs import GeomAbs_Plane, GeomAbs_Sphere
+from OCP.gp import gp_Pnt
 from OCP.IFSelect import IFSelect_ReturnStatus
 from OCP.IMeshTools import IMeshTools_MeshAlgoType, IMeshTools_Parameters
 from OCP.Interface import Interface_Static
 from OCP.Message import Message, Message_Gravity
+from OCP.Poly import Poly_Triangle, Poly_Triangulation
 from OCP.STEPCAFControl import STEPCAFControl_Controller, STEPCAFControl_Writer
 from OCP.STEPControl import STEPControl_StepModelType
 from OCP.StlAPI import StlAPI_Writer
@@ -66,6 +68,7 @@ from gearcad.cad.assembly import assembly
 from gearcad.cad.part import DrivePart
 from gearcad.cad.sketch import Arc2D, Curve2D, Line2D
 from gearcad.cad.solids import sub_shapes
+from gearcad.cad.tessellate import sphere_grid
 from gearcad.errors import GeometryError
 from gearcad.output import OutputLayout
 
@@ -393,43 +396,53 @@ def mesh(shape: Shape, linear: float, angular_rad: float) -> None:
     some narrow curved faces untriangulated. The second pass re-uses the
     edge discretisation of the first (shared edges), so the mesh stays
     watertight; the mesh checks (watertight, winding, volume, section) run on
-    every build. Spherical faces (the wave generator's balls) are meshed first,
-    finer (:data:`SPHERE_DEFLECTION`).
+    every build. Spherical faces (the wave generator's balls, each a whole
+    sphere: one face, its own solid) are not given to BRepMesh: each gets the
+    one geodesic grid of its radius (:func:`_sphere_triangulation`), checked
+    in closed form on the written STL (:mod:`gearcad.checks.ball_files`).
     """
     BRepTools.Clean_s(shape.wrapped)
     planar: list[TopoDS_Face] = []
     curved: list[TopoDS_Face] = []
-    spheres: dict[float, list[TopoDS_Face]] = {}
+    spheres: list[TopoDS_Face] = []
     for f in sub_shapes(shape.wrapped, TopAbs_FACE):
-        surface = BRepAdaptor_Surface(f)
-        kind = surface.GetType()
-        if kind == GeomAbs_Sphere:
-            spheres.setdefault(surface.Sphere().Radius(), []).append(f)
-        else:
-            (planar if kind == GeomAbs_Plane else curved).append(f)
+        kind = BRepAdaptor_Surface(f).GetType()
+        (spheres if kind == GeomAbs_Sphere else planar if kind == GeomAbs_Plane else curved).append(f)
     watson = IMeshTools_MeshAlgoType.IMeshTools_MeshAlgoType_Watson
-    groups = [(faces, watson, min(linear, r / SPHERE_DEFLECTION)) for r, faces in sorted(spheres.items())]
-    for group, algo, deflection in (*groups, (curved, watson, linear),
-                                    (planar, IMeshTools_MeshAlgoType.IMeshTools_MeshAlgoType_Delabella, linear)):
+    for group, algo in ((curved, watson), (planar, IMeshTools_MeshAlgoType.IMeshTools_MeshAlgoType_Delabella)):
         if not group:
             continue
         params = IMeshTools_Parameters()
         params.MeshAlgo = algo
-        params.Deflection = deflection
+        params.Deflection = linear
         params.Angle = angular_rad
         params.Relative = False
         params.InParallel = False  # the other core is busy writing STEP meanwhile (export_drive)
         if not BRepMesh_IncrementalMesh(_compound(group), params).IsDone():
             raise GeometryError("meshing failed")
-    for f in planar + curved + [f for faces in spheres.values() for f in faces]:
+    builder = BRep_Builder()
+    for f in spheres:
+        builder.UpdateFace(f, _sphere_triangulation(BRepAdaptor_Surface(f).Sphere(), linear))
+    for f in planar + curved + spheres:
         if BRep_Tool.Triangulation_s(f, TopLoc_Location()) is None:
             raise GeometryError("meshing left a face without triangles")
 
 
-# Balls (spherical faces) are meshed to 1/SPHERE_DEFLECTION of their radius at most: a chord deviation
-# delta leaves an inscribed sphere mesh about 1.5 delta / R short of the volume, and the mesh checks hold
-# every solid to 0.5 % (a 4 mm ball at 0.01 mm lost 0.7 %); 1/500 keeps it near 0.3 % (5000 triangles a ball).
-SPHERE_DEFLECTION = 500.0
+def _sphere_triangulation(sphere, linear: float) -> Poly_Triangulation:
+    """A whole sphere's triangulation: :func:`~gearcad.cad.tessellate.sphere_grid` at the sphere's centre, wound
+    along the surface's normal (outwards for a direct frame; the STL writer turns a reversed face's triangles)."""
+    unit, tris = sphere_grid(sphere.Radius(), linear)
+    c = sphere.Location()
+    pts = unit + np.array([c.X(), c.Y(), c.Z()])
+    order = (0, 1, 2) if sphere.Position().Direct() else (0, 2, 1)
+    tri = Poly_Triangulation(len(pts), len(tris), False)
+    for i, (x, y, z) in enumerate(pts.tolist(), start=1):
+        tri.SetNode(i, gp_Pnt(x, y, z))
+    for i, t in enumerate((tris[:, order] + 1).tolist(), start=1):
+        tri.SetTriangle(i, Poly_Triangle(*t))
+    tri.Deflection(linear)
+    return tri
+
 
 _STL_RECORD = np.dtype([("normal", "<f4", 3), ("corners", "<f4", (3, 3)), ("attribute", "<u2")])
 
@@ -504,7 +517,7 @@ def _dxf_entity(msp, c: Curve2D, layer: str) -> str:
 
 
 def write_dxf(part: DrivePart, path: Path) -> dict[str, int]:
-    """DXF of the part's section loops (layer OUTLINE: toothed/outer loops; others by label); entity counts."""
+    """DXF of the part's section loops (layer OUTLINE, or the part's ``layers`` of the loop); entity counts."""
     import ezdxf  # heavy optional writer, loaded only when a DXF file is written
 
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -525,9 +538,9 @@ def _write_dxf(part: DrivePart, path: Path) -> dict[str, int]:
     doc.header["$MEASUREMENT"] = 1
     msp = doc.modelspace()
     counts: dict[str, int] = {}
-    for loop in part.outline:
+    for name, loop in part.loops.items():
         for c in loop:
-            key = _dxf_entity(msp, c, "OUTLINE")
+            key = _dxf_entity(msp, c, part.layers.get(name, "OUTLINE"))
             counts[key] = counts.get(key, 0) + 1
     doc.saveas(str(path))
     return counts

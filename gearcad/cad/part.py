@@ -35,6 +35,8 @@ class DrivePart:
         info: resolved dimensions and derived figures for the report (``dimensions`` in report.json).
         ruled_sections: for a solid that is not a prism (the wave generator's coned outer race): its
             rear and front sections ``(z, loops)``, ruled between them curve by curve.
+        layers: the DXF layer of a loop by name, where it is not ``OUTLINE`` (the wave generator's ball plane:
+            GROOVES, BALLS, CAGE).
     """
 
     name: str
@@ -48,6 +50,7 @@ class DrivePart:
     sketch_deviation: float
     info: dict[str, Any] = field(default_factory=dict)
     ruled_sections: list[tuple[float, list[Sequence[Curve2D]]]] = field(default_factory=list)
+    layers: dict[str, str] = field(default_factory=dict)
 
     @property
     def outline(self) -> list[Sequence[Curve2D]]:
@@ -55,8 +58,10 @@ class DrivePart:
         return list(self.loops.values())
 
     def circles(self) -> list[Arc2D]:
-        """The outline's loops that are one full circle (bores, outer rims, bolt holes), in outline order."""
-        return [c for loop in self.outline if len(loop) == 1 for c in loop if isinstance(c, Arc2D) and c.is_full_circle]
+        """The outline's loops that are one full circle (bores, outer rims, bolt holes), in outline order (layer
+        OUTLINE: not the balls of the wave generator's ball plane)."""
+        return [c for name, loop in self.loops.items() if len(loop) == 1 and name not in self.layers
+                for c in loop if isinstance(c, Arc2D) and c.is_full_circle]
 
     def require_sketch(self) -> ToothSketch:
         """The toothed pitch (a toothed part's)."""

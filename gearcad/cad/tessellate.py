@@ -11,6 +11,7 @@ Units: mm and rad.
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 import shapely
@@ -19,8 +20,8 @@ from scipy.spatial import cKDTree
 from gearcad.cad.sketch import Arc2D, Curve2D, Line2D
 from gearcad.geometry.curves import rotate
 
-__all__ = ["chord_error", "circle_polygon", "loop_polygon", "pitch_samples", "ruled_polygons", "toothed_polygon",
-           "vertex_correspondence"]
+__all__ = ["chord_error", "circle_polygon", "loop_polygon", "pitch_samples", "ruled_polygons", "sphere_grid",
+           "toothed_polygon", "vertex_correspondence"]
 
 
 def _arc_points(c: Arc2D, tol: float) -> np.ndarray:
@@ -142,3 +143,68 @@ def vertex_correspondence(points: np.ndarray, contour: np.ndarray) -> np.ndarray
     if len(dist) and dist.max() > 1e-9 * max(1.0, float(np.abs(contour).max())):
         raise ValueError(f"ruled mesh: a prism vertex is {dist.max():.3e} mm off its contour")
     return idx
+
+
+# The icosahedron: 12 unit vertices (the golden rectangles) and 20 faces, counter-clockwise seen from outside.
+_PHI = (1.0 + math.sqrt(5.0)) / 2.0
+_ICO_VERTICES = np.array([[-1, _PHI, 0], [1, _PHI, 0], [-1, -_PHI, 0], [1, -_PHI, 0], [0, -1, _PHI], [0, 1, _PHI],
+                          [0, -1, -_PHI], [0, 1, -_PHI], [_PHI, 0, -1], [_PHI, 0, 1], [-_PHI, 0, -1], [-_PHI, 0, 1]],
+                         dtype=float) / math.hypot(1.0, _PHI)
+_ICO_FACES = np.array([[0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11], [1, 5, 9], [5, 11, 4], [11, 10, 2],
+                       [10, 7, 6], [7, 1, 8], [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9], [4, 9, 5],
+                       [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1]])
+
+
+def _geodesic(frequency: int) -> tuple[np.ndarray, np.ndarray]:
+    """Unit-sphere geodesic grid: every icosahedron face cut into ``frequency**2`` triangles, the points pushed out
+    to the sphere; shared edge points merged (their exact flat positions are equal, so are their projections)."""
+    n = frequency
+    i, j = (a.ravel() for a in np.meshgrid(np.arange(n + 1), np.arange(n + 1), indexing="ij"))
+    keep = i + j <= n
+    i, j = i[keep], j[keep]
+    index = -np.ones((n + 1, n + 1), dtype=np.int64)
+    index[i, j] = np.arange(len(i))
+    up = [(index[a, b], index[a + 1, b], index[a, b + 1]) for a in range(n) for b in range(n - a)]
+    down = [(index[a + 1, b], index[a + 1, b + 1], index[a, b + 1]) for a in range(n) for b in range(n - a - 1)]
+    local = np.array(up + down, dtype=np.int64)
+    a, b, c = (_ICO_VERTICES[_ICO_FACES[:, k]] for k in range(3))
+    # flat points of every face (20, points, 3): a + (b - a) i / n + (c - a) j / n, exact at shared edges up to rounding
+    flat = a[:, None] + (b - a)[:, None] * (i / n)[None, :, None] + (c - a)[:, None] * (j / n)[None, :, None]
+    pts = flat.reshape(-1, 3)
+    pts = pts / np.linalg.norm(pts, axis=1)[:, None]
+    tris = (local[None] + len(i) * np.arange(20)[:, None, None]).reshape(-1, 3)
+    unique, inverse = np.unique(np.round(pts, 12), axis=0, return_inverse=True)
+    return unique / np.linalg.norm(unique, axis=1)[:, None], inverse.reshape(-1)[tris]
+
+
+def _sphere_sagitta(vertices: np.ndarray, triangles: np.ndarray) -> float:
+    """Largest depth of the unit sphere over the grid's triangles: 1 minus each plane's distance from the centre
+    (every triangle of the grid is acute, so the foot of the perpendicular lies inside it)."""
+    a, b, c = (vertices[triangles[:, k]] for k in range(3))
+    n = np.cross(b - a, c - a)
+    return float(np.max(1.0 - np.einsum("ij,ij->i", n, a) / np.linalg.norm(n, axis=1)))
+
+
+@lru_cache(maxsize=8)
+def sphere_grid(radius: float, tol: float) -> tuple[np.ndarray, np.ndarray]:
+    """The mesh of every ball of ``radius``: the coarsest geodesic (icosphere) grid whose triangles all lie within
+    ``tol`` of the sphere, centred on the origin (translate it to each ball).
+
+    Returns vertices (n, 3) on the sphere and triangles (m, 3), counter-clockwise seen from outside. One grid for
+    every ball: the same triangles, translated. OCC's BRepMesh of a 4 mm ball at the build's settings (0.01 mm,
+    11.5 deg) has 2020 triangles and leaves some 0.0206 mm inside the sphere, twice the chord asked
+    (tests/test_ball_meshes.py). For a 4 mm ball at 0.01 mm: frequency 8, 1280 triangles, 0.0091 mm deep; a
+    latitude-longitude grid of equal steps needs about 45 x 23 cells (1980 triangles) for the same chord.
+    """
+    if not 0.0 < tol < radius:
+        raise ValueError(f"sphere grid: tolerance {tol} mm for a sphere of radius {radius} mm")
+    frequency = 1
+    while True:
+        unit, tris = _geodesic(frequency)
+        if radius * _sphere_sagitta(unit, tris) <= tol:
+            break
+        frequency += 1
+    out = radius * unit
+    out.setflags(write=False)
+    tris.setflags(write=False)
+    return out, tris

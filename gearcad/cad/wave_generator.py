@@ -39,9 +39,12 @@ they are built at the wave generator's zero position.
 The solids are returned as one compound at their mounted position, centred on
 the toothed rim, each a named and coloured child (``hub``, ``inner_race``,
 ``outer_race``, ``ball_01`` ... ``ball_NN``, ``cage``: sub-assemblies in STEP).
-``DrivePart.loops`` holds the ball-plane section (DXF: the race lands beside
-the grooves, cam and hub bore), ``DrivePart.ruled_sections`` the outer race's
-rear and front loops (the 3D check meshes those).
+``DrivePart.loops`` holds the ball-plane section (DXF layer OUTLINE: the race
+lands beside the grooves, cam and hub bore; layer GROOVES: the two groove
+bottoms; BALLS: one circle per ball, its equator; CAGE: the cage's walls),
+``DrivePart.ruled_sections`` the outer race's rear and front loops (the 3D
+check meshes those). The build re-reads the ball plane from the drawing
+(:mod:`gearcad.checks.ball_files`).
 
 Units: mm, rad.
 """
@@ -70,6 +73,7 @@ COLOR = (0.25, 0.45, 0.75)
 CHILD_COLORS = {"hub": COLOR, "inner_race": (0.62, 0.64, 0.68), "outer_race": (0.52, 0.54, 0.58),
                 "ball": (0.80, 0.81, 0.83), "cage": (0.80, 0.62, 0.25)}
 GRID = 4096  # samples of the closed contours (gap check)
+GROOVE_LOOPS = ("inner_groove_bottom", "outer_groove_bottom")  # DXF layer GROOVES: the groove bottoms in the ball plane
 
 
 def bearing_contours(deformation: Deformation, scale: float, offsets: dict[str, float],
@@ -138,6 +142,9 @@ def build_wave_generator(design: DriveDesign, deformation: Deformation | None = 
     knots = mid.knots
     loops: dict[str, Sequence[Curve2D]] = {k: mid.curves(h, k) for k, h in offsets.items()}
     loops["hub_bore"] = [circle_curve(g.hub_bore_diameter / 2, label="hub_bore")]
+    layers: dict[str, str] = {}
+    for key, h in zip(GROOVE_LOOPS, bottoms, strict=True):  # the drawing's ball plane: groove bottoms, balls, cage
+        loops[key], layers[key] = mid.curves(h, key), "GROOVES"
     end_loops: list[tuple[float, list[Sequence[Curve2D]]]] = [
         (z, [e.curves(h, f"{k}_{z:.3f}") for k, h in race.items()]) for e, z in ((rear, z0), (front, z1))]
 
@@ -168,9 +175,11 @@ def build_wave_generator(design: DriveDesign, deformation: Deformation | None = 
     for i, ball in enumerate(ball_solids(centres, balls.ball_diameter)):
         ball.label, ball.color = f"ball_{i + 1:02d}", Color(*CHILD_COLORS["ball"])
         children.append(ball)
+        loops[ball.label] = [circle_curve(balls.ball_diameter / 2, tuple(centres[i, :2]), ball.label)]
+        layers[ball.label] = "BALLS"
     if cage:
         for key, h in (("cage_outside", cage_offsets[0]), ("cage_bore", cage_offsets[1])):
-            loops[key] = mid.curves(h, key)  # the drawing's and the 3D check's cage walls
+            loops[key], layers[key] = mid.curves(h, key), "CAGE"  # the drawing's and the 3D check's cage walls
         ring = cage_solid(mid, track, cage.thickness, z_ball, cage.width, centres, phases, cage.pocket_diameter / 2)
         ring.label, ring.color = "cage", Color(*CHILD_COLORS["cage"])
         children.append(ring)
@@ -192,4 +201,4 @@ def build_wave_generator(design: DriveDesign, deformation: Deformation | None = 
                                                "ball_centers_mm": np.round(centres, 9).tolist()}}
     return DrivePart(name="wave_generator", shape=shape, expected_solids=len(children), color=COLOR, sketch=None,
                      section_z=z_ball, z_range=(z0, z1), loops=loops, sketch_deviation=dev, info=info,
-                     ruled_sections=end_loops)
+                     ruled_sections=end_loops, layers=layers)

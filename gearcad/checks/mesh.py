@@ -16,6 +16,8 @@ from typing import Any
 import numpy as np
 import trimesh
 from OCP.BRep import BRep_Tool
+from OCP.BRepAdaptor import BRepAdaptor_Surface
+from OCP.GeomAbs import GeomAbs_Sphere
 from OCP.TopAbs import TopAbs_FACE, TopAbs_REVERSED, TopAbs_SOLID
 from OCP.TopLoc import TopLoc_Location
 from trimesh.intersections import mesh_plane
@@ -127,13 +129,18 @@ def section_check(part: DrivePart, mesh, tolerance: float) -> dict[str, Any]:
             "radius_band_mm": [float(r_prof.min() - margin), float(r_prof.max() + margin)]}
 
 
-def solid_meshes(shape) -> list:
+def solid_meshes(shape, spheres: bool = True) -> list:
     """One trimesh per solid of ``shape`` from its current B-rep triangulation (touching solids stay apart);
-    degenerate triangles are dropped as the STL writer drops them."""
-    out = []
+    degenerate triangles are dropped as the STL writer drops them. ``spheres=False``: None for each solid that is
+    one spherical face (a ball: :mod:`gearcad.checks.ball_files` checks those in closed form)."""
+    out: list = []
     for solid in sub_shapes(shape.wrapped, TopAbs_SOLID):
+        faces = sub_shapes(solid, TopAbs_FACE)
+        if not spheres and len(faces) == 1 and BRepAdaptor_Surface(faces[0]).GetType() == GeomAbs_Sphere:
+            out.append(None)
+            continue
         verts, tris, base = [], [], 0
-        for face in sub_shapes(solid, TopAbs_FACE):
+        for face in faces:
             loc = TopLoc_Location()
             tri = BRep_Tool.Triangulation_s(face, loc)
             require(tri is not None, "a face has no triangulation")
