@@ -324,9 +324,10 @@ def test_rated_torque_meets_targets_exactly(thin_rim_rated):
 
 
 def test_control_over_deformed_drive_is_less_safe():
-    # a rigid addendum of 0.3 m leaves the rigid tip clear of the flexspline root at kappa = 1.5; its shorter
-    # rigid tooth takes a smaller cutter root rounding
-    base = DriveDesign(rigid=RigidInputs(addendum=0.3), flexspline=FlexsplineInputs(rim_thickness=0.5),
+    # a rigid addendum of 0.32 m leaves the rigid tip clear of the flexspline root at kappa = 1.5 (0.35 m reaches
+    # it); its shorter rigid tooth takes a smaller cutter root rounding. (0.3 m cut the fitted CTC line below
+    # the tip arc: "the fitted tip arc of the rigid spline does not reach r = 40.35 mm", already on main bb2ec69)
+    base = DriveDesign(rigid=RigidInputs(addendum=0.32), flexspline=FlexsplineInputs(rim_thickness=0.5),
                        cutter=CutterInputs(root_edge_radius=0.1))
     over = replace(base, drive=replace(base.drive, deformation_coefficient=1.5))
     a, b = _rated(base, 2.0), _rated(over, 2.0)
