@@ -9,7 +9,6 @@ silently.
 
 from __future__ import annotations
 
-import math
 import sys
 import tomllib
 import typing
@@ -18,7 +17,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from gearcad.design import DriveDesign, MaterialInputs, MaterialsTable, accepts_number
+from gearcad.design import DriveDesign, MaterialInputs, MaterialsTable, accepts_number, coerce_value
 from gearcad.errors import DesignError
 
 __all__ = ["META_KEYS", "coerce_value", "config_reference", "design_from_dict", "load_config", "section_types",
@@ -35,60 +34,6 @@ def section_types() -> dict[str, type]:
     """Configuration section name -> input dataclass, in file order."""
     hints = typing.get_type_hints(DriveDesign)
     return {f.name: hints[f.name] for f in fields(DriveDesign)}
-
-
-def coerce_value(key: str, value: Any, annotation: Any) -> Any:
-    """A TOML value checked against a field's resolved annotation (ints are accepted for floats, as floats).
-
-    The one type check of configuration values (the sweep files use it too); :func:`gearcad.design.check_section`
-    then checks ranges and choices.
-
-    Raises:
-        DesignError: naming ``key``, for a value of the wrong type or a number that is not finite.
-    """
-    args = typing.get_args(annotation)
-    optional = type(None) in args
-    if args and typing.get_origin(annotation) is not list:
-        base = [a for a in args if a is not type(None)]
-    else:
-        base = [annotation]
-    target = base[0] if base else annotation
-    origin = typing.get_origin(target)
-    if optional and value is None:
-        return None
-    # a number or a keyword (e.g. rigid.flank_allowance = "auto"); the keyword is checked by its choices
-    if len(base) > 1:
-        kinds = [t for t in base if t in (float, str)]
-        if str in kinds and isinstance(value, str):
-            return value
-        if float in kinds and isinstance(value, (int, float)) and not isinstance(value, bool):
-            return coerce_value(key, value, float)
-        raise DesignError(key, f"must be {' or '.join('a number' if t is float else 'a string' for t in kinds)}, "
-                               f"got {value!r}")
-    if target is float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise DesignError(key, f"must be a number, got {value!r}")
-        if not math.isfinite(value):
-            raise DesignError(key, f"must be finite, got {value!r}")
-        return float(value)
-    if target is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise DesignError(key, f"must be a whole number, got {value!r}")
-        return value
-    if target is bool:
-        if not isinstance(value, bool):
-            raise DesignError(key, f"must be true or false, got {value!r}")
-        return value
-    if target is str:
-        if not isinstance(value, str):
-            raise DesignError(key, f"must be a string, got {value!r}")
-        return value
-    if origin is list:
-        (item,) = typing.get_args(target)
-        if not isinstance(value, list):
-            raise DesignError(key, f"must be a list, got {value!r}")
-        return [coerce_value(f"{key}[{i}]", v, item) for i, v in enumerate(value)]
-    raise DesignError(key, f"unsupported type {annotation!r}")  # pragma: no cover
 
 
 def design_from_dict(data: dict[str, Any]) -> DriveDesign:
@@ -113,21 +58,18 @@ def design_from_dict(data: dict[str, Any]) -> DriveDesign:
         if cls is MaterialsTable:
             built[name] = _materials_from_dict(table)
             continue
-        hints = typing.get_type_hints(cls)
         known = {f.name for f in fields(cls)}
         for k in table:
             if f"{name}.{k}" in MOVED_KEYS:
                 raise DesignError(f"{name}.{k}", f"moved to {MOVED_KEYS[f'{name}.{k}']}")
             if k not in known:
                 raise DesignError(f"{name}.{k}", f"unknown key; allowed: {', '.join(sorted(known))}")
-        values = {k: coerce_value(f"{name}.{k}", v, hints[k]) for k, v in table.items()}
-        built[name] = cls(**values)
-    return DriveDesign(**built)
+        built[name] = cls(**table)
+    return DriveDesign(**built)  # types, ranges, choices: design.check_section, as for a design made in Python
 
 
 def _materials_from_dict(table: dict[str, Any]) -> MaterialsTable:
     """``[materials.NAME]`` tables -> user materials, every key checked like a section's."""
-    hints = typing.get_type_hints(MaterialInputs)
     known = {f.name for f in fields(MaterialInputs)}
     entries = []
     for name, entry in table.items():
@@ -139,8 +81,7 @@ def _materials_from_dict(table: dict[str, Any]) -> MaterialsTable:
         missing = [f.name for f in fields(MaterialInputs) if f.default is MISSING and f.name not in entry]
         if missing:
             raise DesignError(tuple(f"materials.{name}.{k}" for k in missing), "required for a user material")
-        values = {k: coerce_value(f"materials.{name}.{k}", v, hints[k]) for k, v in entry.items()}
-        entries.append((name, MaterialInputs(**values)))
+        entries.append((name, MaterialInputs(**entry)))
     return MaterialsTable(tuple(entries))
 
 

@@ -40,6 +40,8 @@ __all__ = [
     "SamplingInputs",
     "ToleranceInputs",
     "WaveGeneratorInputs",
+    "check_section",
+    "coerce_value",
     "param",
 ]
 
@@ -438,6 +440,8 @@ class MaterialsTable:
 
     def __post_init__(self):
         for name, entry in self.entries:
+            if not isinstance(name, str) or not isinstance(entry, MaterialInputs):
+                raise DesignError(f"materials.{name}", "must be a MaterialInputs, by name")
             check_section(f"materials.{name}", entry)
 
     def get(self, name: str) -> MaterialInputs | None:
@@ -482,8 +486,12 @@ class DriveDesign:
     materials: MaterialsTable = field(default_factory=MaterialsTable)
 
     def __post_init__(self):
+        kinds = _field_types(DriveDesign)
         for section in fields(self):
-            check_section(section.name, getattr(self, section.name))
+            value = getattr(self, section.name)
+            if not isinstance(value, kinds[section.name]):
+                raise DesignError(section.name, f"must be a {kinds[section.name].__name__}, got {value!r}")
+            check_section(section.name, value)
         self._check_cross_constraints()
         _ = self.rack  # builds and validates the rack
         _ = self.dimensions  # resolves and validates the part dimensions
@@ -723,6 +731,60 @@ class DriveDesign:
         }
 
 
+def coerce_value(key: str, value: Any, annotation: Any) -> Any:
+    """A TOML value checked against a field's resolved annotation (ints are accepted for floats, as floats).
+
+    The one type check of input values: :func:`check_section` runs it on every field of every section of a
+    design, whether read from a configuration or made in Python; the sweep files use it for their values.
+
+    Raises:
+        DesignError: naming ``key``, for a value of the wrong type or a number that is not finite.
+    """
+    args = typing.get_args(annotation)
+    optional = type(None) in args
+    if args and typing.get_origin(annotation) is not list:
+        base = [a for a in args if a is not type(None)]
+    else:
+        base = [annotation]
+    target = base[0] if base else annotation
+    origin = typing.get_origin(target)
+    if optional and value is None:
+        return None
+    # a number or a keyword (e.g. rigid.flank_allowance = "auto"); the keyword is checked by its choices
+    if len(base) > 1:
+        kinds = [t for t in base if t in (float, str)]
+        if str in kinds and isinstance(value, str):
+            return value
+        if float in kinds and isinstance(value, (int, float)) and not isinstance(value, bool):
+            return coerce_value(key, value, float)
+        raise DesignError(key, f"must be {' or '.join('a number' if t is float else 'a string' for t in kinds)}, "
+                               f"got {value!r}")
+    if target is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise DesignError(key, f"must be a number, got {value!r}")
+        if not math.isfinite(value):
+            raise DesignError(key, f"must be finite, got {value!r}")
+        return float(value)
+    if target is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise DesignError(key, f"must be a whole number, got {value!r}")
+        return value
+    if target is bool:
+        if not isinstance(value, bool):
+            raise DesignError(key, f"must be true or false, got {value!r}")
+        return value
+    if target is str:
+        if not isinstance(value, str):
+            raise DesignError(key, f"must be a string, got {value!r}")
+        return value
+    if origin is list:
+        (item,) = typing.get_args(target)
+        if not isinstance(value, list):
+            raise DesignError(key, f"must be a list, got {value!r}")
+        return [coerce_value(f"{key}[{i}]", v, item) for i, v in enumerate(value)]
+    raise DesignError(key, f"unsupported type {annotation!r}")  # pragma: no cover
+
+
 def base_type(annotation: Any) -> Any:
     """The first type of a resolved annotation that is not None (``float | None`` -> float, ``float | str`` ->
     float); the annotation itself when it is no union."""
@@ -738,8 +800,7 @@ def accepts_number(annotation: Any) -> bool:
 def bound_violation(f: Field[Any], value: Any) -> str | None:
     """The ``param()`` bound or choice list a value of field ``f`` breaks ("> 0.0 mm", "one of 'a', 'b'"), or None.
 
-    Types are checked once, where the configuration is read (:func:`gearcad.config.coerce_value`); this is the
-    value-range half. NaN breaks every bound.
+    The value-range half of :func:`check_section` (its types: :func:`coerce_value`). NaN breaks every bound.
     """
     meta = f.metadata
     if isinstance(value, str):
@@ -760,12 +821,39 @@ def bound_violation(f: Field[Any], value: Any) -> str | None:
 
 
 def check_section(name: str, section: Any) -> None:
-    """Range and choice checks of one input section, from its field metadata (types: :mod:`gearcad.config`)."""
+    """Type, range and choice checks of one input section, from its resolved annotations and field metadata.
+
+    Every ``param()`` field's value goes through :func:`coerce_value` (the configuration reader hands the TOML
+    values over unchecked, so this is the one type check, for a design read from a file or made in Python); a
+    whole number given for a float field is stored as a float, as the file's would be. Then the bounds and
+    choices (:func:`bound_violation`).
+
+    Raises:
+        DesignError: naming ``name.field``, for the first value of the wrong type or out of its range.
+    """
+    hints = _field_types(type(section))
     for f in fields(section):
+        if "unit" not in f.metadata:  # not an input key (e.g. the materials table's entries)
+            continue
+        key = f"{name}.{f.name}"
         value = getattr(section, f.name)
+        checked = coerce_value(key, value, hints[f.name])
+        if checked is not value:  # frozen: the checked value (a float for an int, a fresh list) replaces it
+            object.__setattr__(section, f.name, checked)
+            value = checked
         problem = bound_violation(f, value)
         if problem is None:
             continue
-        if isinstance(value, str) and accepts_number(typing.get_type_hints(type(section))[f.name]):
+        if isinstance(value, str) and accepts_number(hints[f.name]):
             problem = f"a number or {problem}"
-        raise DesignError(f"{name}.{f.name}", f"must be {problem}, got {value!r}")
+        raise DesignError(key, f"must be {problem}, got {value!r}")
+
+
+_FIELD_TYPES: dict[type, dict[str, Any]] = {}
+
+
+def _field_types(cls: type) -> dict[str, Any]:
+    """An input dataclass's resolved field annotations (``from __future__ import annotations``: strings), cached."""
+    if cls not in _FIELD_TYPES:
+        _FIELD_TYPES[cls] = typing.get_type_hints(cls)
+    return _FIELD_TYPES[cls]

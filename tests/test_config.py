@@ -1,5 +1,6 @@
-"""Validation in two halves, each done once: types where the configuration is read (gearcad.config), ranges and
-choices where the design is made (gearcad.design.check_section)."""
+"""Validation in one place: gearcad.design.check_section checks every input field's type (coerce_value), range and
+choices where the design is made, for a design read from a file and one made in Python alike; the configuration
+reader checks only the section and key names."""
 
 from __future__ import annotations
 
@@ -9,7 +10,15 @@ from dataclasses import dataclass
 import pytest
 
 from gearcad.config import coerce_value, design_from_dict, section_types
-from gearcad.design import check_section, param
+from gearcad.design import (
+    DriveDesign,
+    DriveInputs,
+    HobInputs,
+    MaterialInputs,
+    MaterialsTable,
+    check_section,
+    param,
+)
 from gearcad.errors import DesignError
 from gearcad.explore.spec import parse_sweep
 
@@ -42,7 +51,7 @@ def test_a_type_named_like_int_is_not_taken_for_int():
         coerce_value("paint.coats", 2.5, hints["coats"])
 
 
-@pytest.mark.parametrize("section, key, value, words", [
+WRONG_TYPES = [
     ("drive", "flexspline_teeth", 160.0, "must be a whole number"),
     ("drive", "flexspline_teeth", True, "must be a whole number"),
     ("drive", "module", True, "must be a number"),
@@ -53,7 +62,10 @@ def test_a_type_named_like_int_is_not_taken_for_int():
     ("rigid", "flank_allowance", True, "must be a number or a string"),
     ("export", "step_colors", 1, "must be true or false"),
     ("flexspline", "type", 1, "must be a string"),
-])
+]
+
+
+@pytest.mark.parametrize("section, key, value, words", WRONG_TYPES)
 def test_a_wrong_type_names_the_key(section, key, value, words):
     assert key in typing.get_type_hints(section_types()[section])
     with pytest.raises(DesignError, match=words) as err:
@@ -98,3 +110,36 @@ def test_the_sweep_file_is_typed_by_the_same_check(tmp_path, sample, key):
     with pytest.raises(DesignError, match="must be a whole number") as err:
         parse_sweep({"base": "base.toml", "sample": sample, "axis": [axis]}, tmp_path)
     assert err.value.keys == (key,)
+
+
+@pytest.mark.parametrize("section, key, value, words", WRONG_TYPES)
+def test_a_design_made_in_python_is_type_checked_like_a_file(section, key, value, words):
+    """``DriveDesign(drive=DriveInputs(module="0.5"))`` was accepted (and 160.5 teeth); now the same DesignError as
+    the file's, naming the key."""
+    with pytest.raises(DesignError, match=words) as made:
+        DriveDesign(**{section: section_types()[section](**{key: value})})
+    with pytest.raises(DesignError) as read:
+        design_from_dict({section: {key: value}})
+    assert made.value.keys == read.value.keys and made.value.keys[0].startswith(f"{section}.{key}")
+    assert str(made.value) == str(read.value)
+
+
+def test_a_whole_number_for_a_float_is_stored_as_a_float():
+    made = DriveDesign(drive=DriveInputs(module=1, flexspline_teeth=100, rigid_teeth=102))
+    assert type(made.drive.module) is float and made.drive.module == 1.0
+    assert made == design_from_dict({"drive": {"module": 1.0, "flexspline_teeth": 100, "rigid_teeth": 102}})
+
+
+def test_a_section_of_the_wrong_class_names_the_section():
+    with pytest.raises(DesignError, match="must be a DriveInputs") as err:
+        DriveDesign(drive=HobInputs())  # type: ignore[arg-type]
+    assert err.value.keys == ("drive",)
+
+
+def test_a_user_material_made_in_python_is_type_checked():
+    good = {"youngs_modulus": 2e5, "poisson_ratio": 0.3, "ultimate": 900.0, "yield_strength": 700.0,
+            "endurance": 400.0, "endurance_cycles": 1e7, "contact_allowable": 1500.0, "density": 7850.0}
+    MaterialsTable((("mine", MaterialInputs(**good)),))
+    with pytest.raises(DesignError, match="must be a number") as err:
+        MaterialsTable((("mine", MaterialInputs(**{**good, "density": "heavy"})),))
+    assert err.value.keys == ("materials.mine.density",)
