@@ -321,14 +321,23 @@ class ProfileFiles:
         write_profile_csvs(ctx.require_profiles(), ctx.layout.profiles_dir)
 
 
+PROFILE_PLOTS = ("profiles", "fit_error", "root_curvature")
+
+
+@dataclass
 class Plots:
-    name = "plots"
+    """The profile chain's plots, or some of them (``figures``; the root curvature once its check has run)."""
+
+    figures: tuple[str, ...] = PROFILE_PLOTS
+    name: str = "plots"
 
     def run(self, ctx: BuildContext) -> None:
         ps = ctx.require_profiles()
-        plot_profiles(ps, ctx.layout.plots_dir)
-        plot_fit_error(ps, ctx.layout.plots_dir)
-        if ctx.roots is not None:
+        if "profiles" in self.figures:
+            plot_profiles(ps, ctx.layout.plots_dir)
+        if "fit_error" in self.figures:
+            plot_fit_error(ps, ctx.layout.plots_dir)
+        if "root_curvature" in self.figures and ctx.roots is not None:
             plot_root_curvature(ps, ctx.roots, ctx.layout.plots_dir)
 
 
@@ -681,14 +690,20 @@ class CheckStep:
             ctx.deformed["step_reimport_volume_mm3"] = ctx.step_volumes["flexspline_deformed"]
 
 
-PROFILE_STAGES: list[Stage] = [ProfileChain(), RootCurvatureCheck(), ProfileFiles(), Plots()]
+# `gearcad profiles`: the largest plot is drawn by a forked child while this process draws the other two and writes
+# the CSV files (the two cores; about 0.6 and 0.45 s of CPU). The build draws all three in its 2D report child.
+PROFILE_PLOT_CHILD = Beside("profiles plot", (Plots(("profiles",), "plots: profiles"),), ())
+PROFILE_STAGES: list[Stage] = [ProfileChain(), RootCurvatureCheck(), PROFILE_PLOT_CHILD, ProfileFiles(),
+                               Plots(("fit_error", "root_curvature")), Join(PROFILE_PLOT_CHILD)]
 # The 2D report (plots, meshing analysis, rating and their plots) needs only the profiles and gives only report
 # data: a forked child writes it while this process builds and exports the solids.
 REPORT_2D = Beside("2d report", (Plots(), MeshingAnalysis(), Rating()), ("meshing", "rating"))
 # Order: the checks that need no written file (3D interference) and the STEP re-import start in other
 # processes as early as they can, so that they run on the second core beside the exports and file checks.
 BUILD_STAGES: list[Stage] = [
-    *[s for s in PROFILE_STAGES if not isinstance(s, Plots)],
+    ProfileChain(),
+    RootCurvatureCheck(),
+    ProfileFiles(),
     REPORT_2D,
     PrinterChecksStage(),
     CouponsStage(),
