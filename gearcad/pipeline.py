@@ -561,7 +561,8 @@ def _export_deformed(ctx: BuildContext) -> DeformedExport:
         job.extend(start_reimport([] if assembly else [path], workers, [path] if assembly else []))
 
     try:
-        report = write_deformed(ctx.require_profiles(), ctx.require_parts(), layout, omega=0.0, written=reread)
+        report = write_deformed(ctx.require_profiles(), ctx.require_parts(), layout, omega=DEFORMED_OMEGA,
+                                written=reread)
         report["files"] = {k: layout.relative(v) for k, v in report["files"].items()}
         return DeformedExport(report, job.results(), job.spans)
     finally:
@@ -620,15 +621,14 @@ class StartStepReimport:
 
 
 class ExportGlb:
-    """glb/assembly.glb and glb/assembly_deformed.glb from the STL meshes and the 3D check's deformed rim."""
+    """glb/assembly.glb and glb/assembly_deformed.glb from the STL meshes and the 3D check's deformed rim (the wave
+    generator turned as in the deformed export: it need not wait for that export)."""
 
     name = "export glb"
 
     def run(self, ctx: BuildContext) -> None:
-
-        assert ctx.deformed is not None, "the deformed export runs first"
         ctx.glb_models = drive_models(list(ctx.require_parts()), ctx.meshes, ctx.rim_meshes,
-                                      ctx.deformed["wave_generator_deg"])
+                                      math.degrees(DEFORMED_OMEGA))
         for key, mesh_parts in ctx.glb_models.items():
             write_glb(ctx.layout.root / "glb" / f"{key}.glb", mesh_parts)
         if ctx.design.report.viewer == "decimated":  # report.html embeds lighter copies (report.viewer_triangles)
@@ -690,6 +690,8 @@ class CheckStep:
             ctx.deformed["step_reimport_volume_mm3"] = ctx.step_volumes["flexspline_deformed"]
 
 
+DEFORMED_OMEGA = 0.0  # rad: the wave generator's angle in the deformed export and the deformed GLB
+
 # `gearcad profiles`: the largest plot is drawn by a forked child while this process draws the other two and writes
 # the CSV files (the two cores; about 0.6 and 0.45 s of CPU). The build draws all three in its 2D report child.
 PROFILE_PLOT_CHILD = Beside("profiles plot", (Plots(("profiles",), "plots: profiles"),), ())
@@ -698,8 +700,13 @@ PROFILE_STAGES: list[Stage] = [ProfileChain(), RootCurvatureCheck(), PROFILE_PLO
 # The 2D report (plots, meshing analysis, rating and their plots) needs only the profiles and gives only report
 # data: a forked child writes it while this process builds and exports the solids.
 REPORT_2D = Beside("2d report", (Plots(), MeshingAnalysis(), Rating()), ("meshing", "rating"))
+# The checks of the written part files against their solids (B-rep, STL/3MF, DXF) give only report data and the
+# files' expectations: a forked child runs them while this process writes and checks the GLB files.
+FILE_CHECKS = Beside("file checks", (CheckBrep(), CheckMeshes(), CheckDxf()),
+                     ("part_checks", "mesh_expected", "step_expected"))
 # Order: the checks that need no written file (3D interference) and the STEP re-import start in other
-# processes as early as they can, so that they run on the second core beside the exports and file checks.
+# processes as early as they can, so that they run on the second core beside the exports and file checks; this
+# process's own chain (its stages and what they wait for) is the build's critical path, kept short.
 BUILD_STAGES: list[Stage] = [
     ProfileChain(),
     RootCurvatureCheck(),
@@ -713,14 +720,13 @@ BUILD_STAGES: list[Stage] = [
     ExportStepStl(),
     StartStepReimport(),
     Export3mfDxf(),
-    CheckBrep(),
-    BomStage(),
-    CheckMeshes(),
-    CheckDxf(),
-    ExportDeformed(),
+    FILE_CHECKS,
     Interference3D(),
     ExportGlb(),
     CheckGlb(),
+    Join(FILE_CHECKS),
+    BomStage(),
+    ExportDeformed(),
     CheckStep(),
     Join(REPORT_2D),
 ]
