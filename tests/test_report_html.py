@@ -70,3 +70,23 @@ def test_html_holds_no_thresholds():
 
     for fn in (page._checks, page.write_html, page._table):
         assert not re.search(r"[<>]=?\s*\d*\.?\d+e-\d+", inspect.getsource(fn)), fn.__name__
+
+
+def test_cage_card_shows_the_cage_check_of_report_json(tmp_path):
+    """The wave-generator card shows report.json's ``interference_3d.cage`` figures and verdicts as they are (a
+    control: the same report with a ball in its window wall at one angle shows one FAIL there)."""
+    from gearcad.report.html import write_html
+
+    cage = {"angles_deg": [0.0, 45.0], "min_ball_clearance_mm": [0.119987, 0.113711],
+            "max_ball_clearance_mm": [0.120013, 0.126333], "worst_ball": ["ball_07", "ball_31"],
+            "interference": [False, False], "race_clearance_mm": {"inner_race": 0.480004, "outer_race": 0.460602},
+            "race_interference": False, "pocket_clearance_mm": 0.12}
+    report = {"name": "caged", "wave_generator": {"type": "ball_bearing", "deformation_model": "cosine"},
+              "interference_3d": {"cage": cage}}
+    text = write_html(report, tmp_path).read_text(encoding="utf-8")
+    for figure in ("0.119987", "0.126333", "ball_31", "0.480004", "0.460602", "Cage (3D check)"):
+        assert figure in text, figure
+    assert ">FAIL<" not in text and text.count(">pass<") == 3
+    bad = {**cage, "interference": [False, True], "min_ball_clearance_mm": [0.119987, -0.002345]}
+    text = write_html({**report, "interference_3d": {"cage": bad}}, tmp_path).read_text(encoding="utf-8")
+    assert text.count(">FAIL<") == 1 and "-0.002345" in text

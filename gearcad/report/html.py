@@ -214,7 +214,24 @@ def _wave_generator_card(report: dict[str, Any]) -> list[str]:
         out.append(_table(["wave-generator angle (deg)", "inner race: deepest overlap (µm)",
                            "outer race: deepest overlap (µm)", "inner race: largest gap (µm)",
                            "outer race: largest gap (µm)", "least clearance between balls (mm)"], rows))
+    out += _cage_card(report.get("interference_3d", {}).get("cage"))
     return out
+
+
+def _cage_card(cage: dict[str, Any] | None) -> list[str]:
+    """The 3D check's cage (report.json ``interference_3d.cage``): each ball's clearance to its window walls per
+    angle and the cage's clearance to both races, with the check's own verdicts (nothing is judged here)."""
+    if not cage:
+        return []
+    rows = [[a, cage["min_ball_clearance_mm"][i], cage["max_ball_clearance_mm"][i], html.escape(cage["worst_ball"][i]),
+             ("check", not cage["interference"][i])] for i, a in enumerate(cage["angles_deg"])]
+    races = [[race.replace("_", " "), v] for race, v in cage["race_clearance_mm"].items()]
+    return ["<h3>Cage (3D check)</h3>",
+            _table(["wave-generator angle (deg)", "least ball clearance to its window walls (mm)",
+                    "largest (mm)", "ball of the least", "no ball in a window wall"], rows, 1),
+            _table(["race", "least clearance of the cage (mm)"],
+                   [*races, ["cage clear of both races", ("check", not cage["race_interference"])]]),
+            f"<p class='muted'>window pocket clearance c = {_fmt(cage.get('pocket_clearance_mm'))} mm</p>"]
 
 
 def write_html(report: dict[str, Any], folder: Path) -> Path:
