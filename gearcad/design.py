@@ -300,8 +300,9 @@ class ReportInputs:
                         "as written) or off (no 3D view); the glb/ files "
                         "are always full", choices=("decimated", "full", "off"))
     viewer_triangles: int = param(60000, "-", "most triangles of each model (assembly, deformed assembly) in "
-                                  "report.html's 3D view when viewer = decimated (the default drive: a 0.2 mm grid, "
-                                  "a 4.2 MB page instead of 9.4 MB)", minimum=1000, maximum=10000000)
+                                  "report.html's 3D view when viewer = decimated (the default drive: vertices on a "
+                                  "0.47-0.48 mm grid, a 4.1 MB page; 12.9 MB with viewer = full, 1.2 MB off)",
+                                  minimum=1000, maximum=10000000)
 
 
 @dataclass(frozen=True)
