@@ -451,6 +451,7 @@ class CheckMeshes:
             check_mesh,
             load_mesh,
             read_3mf,
+            same_vertices,
             section_check,
             solid_meshes,
         )
@@ -483,6 +484,7 @@ class CheckMeshes:
                     f"({len(mesh.faces)} triangles)")
             r.threemf = check_mesh(mf_name, trimesh.Trimesh(v3, t3, process=True), exp.volume_mm3,
                                    per_solid=multi, reference=exp.reference)
+            same_vertices(mf_name, v3, mesh.vertices, stl_name)
             if part is not None and part.sketch is not None:
                 r.section = section_check(part, mesh, part.sketch.tolerance + lin + 1e-6)
 
@@ -616,8 +618,18 @@ class StartStepReimport:
         from gearcad.checks.step import start_reimport  # OCC: build only
 
         layout = ctx.layout
-        ctx.reimport = start_reimport([layout.step(p.name) for p in ctx.require_parts()],
-                                      ctx.design.export.check_workers, [layout.assembly_step])
+        names = [p.name for p in ctx.require_parts()]
+        ctx.reimport = start_reimport([layout.step(n) for n in names], ctx.design.export.check_workers,
+                                      [layout.assembly_step], _meshes_on_brep(ctx.design, layout, names))
+
+
+def _meshes_on_brep(design: DriveDesign, layout: OutputLayout, names: Sequence[str]) -> dict[Path, Any]:
+    """Each part's STL, its every vertex checked on the B-rep of its STEP file read back, within the chord
+    tolerance (:class:`gearcad.checks.step.MeshOnBrep`; the 3MF's vertices are held to the STL's by
+    :class:`CheckMeshes`)."""
+    from gearcad.checks.step import MeshOnBrep  # OCC: build and check only
+
+    return {layout.step(n): MeshOnBrep(str(layout.stl(n)), design.export.stl_linear_tolerance) for n in names}
 
 
 class ExportGlb:
@@ -670,7 +682,8 @@ class CheckStep:
 
         job = ctx.reimport or start_reimport([e.path for e in ctx.step_expected if e.children is None],
                                              ctx.design.export.check_workers,
-                                             [e.path for e in ctx.step_expected if e.children is not None])
+                                             [e.path for e in ctx.step_expected if e.children is not None],
+                                             _meshes_on_brep(ctx.design, ctx.layout, list(ctx.mesh_expected)))
         back = job.results()
         ctx.timeline += [[name, round(t0 - ctx.origin, 3), round(t1 - ctx.origin, 3), "re-import"]
                          for name, t0, t1 in job.spans]
@@ -837,9 +850,10 @@ def verify_folder(folder: Path, workers: int = 2) -> dict[str, Any]:
     from their profiles, the wave generator from its deformation and layout, the deformed rim from the
     profile moved by the displacement field), the toothed outlines and tooth counts. The build's stages then
     read every file back (:class:`CheckMeshes`: STL and 3MF; :class:`CheckStep`: every STEP file incl. the
-    deformed ones and the assemblies' structure), and the folder's own checks follow: each DXF outline closed
-    and on the design's profile, every toothed STL/3MF vertex on the DXF outline, the teeth in the mesh
-    sections, the GLB files, report.json's volumes. A file that cannot be read fails the check naming it.
+    deformed ones and the assemblies' structure; every STL vertex on its STEP file's B-rep, every 3MF vertex on
+    the STL's), and the folder's own checks follow: each DXF outline closed and on the design's profile, every
+    toothed STL/3MF vertex on the DXF outline, the teeth in the mesh sections, the GLB files against the STL
+    meshes and the design, report.json's volumes. A file that cannot be read fails the check naming it.
     """
     # the parts' names live with the CAD parts and the STEP re-import is OCC's: `gearcad check` only
     from gearcad.cad.part import PART_NAMES
@@ -874,12 +888,16 @@ def verify_folder(folder: Path, workers: int = 2) -> dict[str, Any]:
                         children=list(mates), volume_tolerance_mm3=volumes.tolerance(*mates))]
     # the STEP files are read back by workers beside the mesh and DXF checks
     ctx.reimport = start_reimport([e.path for e in ctx.step_expected if e.children is None], workers,
-                                  [e.path for e in ctx.step_expected if e.children is not None])
+                                  [e.path for e in ctx.step_expected if e.children is not None],
+                                  _meshes_on_brep(design, layout, PART_NAMES))
     try:
-        run_stages(ctx, [CheckMeshes(), _CheckFolderFiles(rep, design_outlines(design, ps)), CheckStep()])
+        run_stages(ctx, [CheckMeshes(), _CheckFolderFiles(rep, design_outlines(design, ps),
+                                                          volumes.volume("flexspline_deformed")), CheckStep()])
     finally:
         ctx.reimport.cancel()  # workers are left only when an earlier check failed
     volumes.check_report(rep_path)
+    for n in PART_NAMES:  # the worker's figures: every STL vertex on the STEP file's B-rep
+        ctx.report.setdefault(n, {})["stl_on_brep"] = ctx.reimport.done[str(layout.step(n))]["mesh_on_brep"]
     return ctx.report
 
 
@@ -887,15 +905,15 @@ def verify_folder(folder: Path, workers: int = 2) -> dict[str, Any]:
 class _CheckFolderFiles:
     """``gearcad check``'s checks of the files the build checks against its solids: each DXF outline closed and on
     the design's profile, every toothed STL/3MF vertex on the DXF outline, the teeth in the mesh sections, the
-    GLB files against report.json's triangle counts. Results go to ``ctx.report``."""
+    GLB files against the STL meshes and the design (:meth:`check_glbs`). Results go to ``ctx.report``."""
 
     rep: dict[str, Any]
     outlines: dict[str, Any]  # name -> gearcad.checks.folder.ToothedOutline
+    rim_volume: float  # the deformed rim's, from the design (mm^3)
     name: str = "check folder files"
 
     def run(self, ctx: BuildContext) -> None:
         # pygltflib, trimesh and OCC behind these: `gearcad check` only
-        from gearcad.checks.glb import read_glb
         from gearcad.checks.mesh import count_teeth, read_3mf, section_points, toothed_points
 
         design, layout, rep = ctx.design, ctx.layout, self.rep
@@ -927,14 +945,86 @@ class _CheckFolderFiles:
                 _, v3, t3 = read_checked(mf, "3MF file", partial(read_3mf, mf))
                 out["3mf_on_outline"] = vertices_on_outline(layout.relative(mf), v3, loops, band, z_range, tol, t3)
             ctx.report[name] = out
-        glb_section = rep.get("glb", {})
-        for model in [*glb_section.get("models", {}).values(),
-                      *glb_section.get("view", {}).get("models", {}).values()]:
-            glb_path = layout.root / model["file"]
-            glb = read_checked(glb_path, "GLB file", partial(read_glb, glb_path))
-            triangles = {p.name: len(p.triangles) for p in glb}
-            require([p.name for p in glb] == model["parts"] and triangles == model["triangles"],
-                    f"{glb_path}: parts {triangles} differ from report.json's {model['triangles']}")
+        self.check_glbs(ctx)
+
+    def check_glbs(self, ctx: BuildContext) -> None:
+        """glb/assembly.glb holds the four STL meshes as re-read (checked against the design), in assembly order;
+        glb/assembly_deformed.glb the deformed rim (closed, the design's volume), the rigid spline's STL mesh and
+        the wave generator's turned to the recorded angle; each glb/view/ file those models decimated to
+        report.viewer_triangles as the build decimates them. report.json's triangle counts must be the files'."""
+        import trimesh  # trimesh, pygltflib and the CAD parts' names: `gearcad check` only
+
+        from gearcad.cad.part import PART_NAMES
+        from gearcad.checks.glb import read_glb
+        from gearcad.checks.mesh import check_mesh
+        from gearcad.report.glb import MeshPart
+
+        layout, rep, design = ctx.layout, self.rep, ctx.design
+        stl = {n: MeshPart(n, np.asarray(m.vertices), np.asarray(m.faces), (0.0, 0.0, 0.0))
+               for n, m in ctx.meshes.items()}
+        omega = math.radians(float(rep["deformed"]["wave_generator_deg"]))
+        read: dict[str, list[Any]] = {}
+        for key in ("assembly", "assembly_deformed"):
+            path = layout.root / "glb" / f"{key}.glb"
+            read[key] = read_checked(path, "GLB file", partial(read_glb, path))
+        require(bool(read["assembly_deformed"]) and read["assembly_deformed"][0].name == "flexspline_deformed",
+                f"{layout.root / 'glb/assembly_deformed.glb'}: the deformed rim is not its first part")
+        rim = read["assembly_deformed"][0]
+        rim_mesh = MeshPart(rim.name, np.asarray(rim.vertices, dtype=float), np.asarray(rim.triangles), rim.color)
+        # the deformed rim's mesh (the 3D check's): closed, with the design's volume
+        check_mesh(f"{layout.root / 'glb/assembly_deformed.glb'}: flexspline_deformed",
+                   trimesh.Trimesh(rim_mesh.vertices, rim_mesh.triangles, process=True), self.rim_volume,
+                   reference="the design's deformed rim volume")
+        want = {"assembly": [stl[n] for n in PART_NAMES],
+                "assembly_deformed": [rim_mesh, stl["rigid_spline"], stl["wave_generator"].rotated_z(omega)]}
+        for key, parts in want.items():
+            _same_glb_meshes(layout.root / "glb" / f"{key}.glb", read[key], parts)
+        page = design.report
+        view = rep.get("glb", {}).get("view", {}).get("models", {})
+        for key, parts in want.items():
+            if page.viewer != "decimated":
+                break
+            light, cell = decimated(parts, page.viewer_triangles)
+            if cell > 0:
+                path = layout.root / "glb" / "view" / f"{key}.glb"
+                got = read_checked(path, "GLB file", partial(read_glb, path))
+                exact = 0
+                if key == "assembly_deformed":  # the rim decimated from its float32 copy: clusters near a cube's
+                    _near_decimated(path, got[0], light[0], rim_mesh, cell)  # face may differ
+                    exact = 1
+                _same_glb_meshes(path, got[exact:], light[exact:])
+                require(key in view and view[key]["triangles"] == {p.name: len(p.triangles) for p in got},
+                        f"{layout.root / 'report.json'}: glb.view.models.{key}.triangles differ from the file's")
+        for key, model in rep.get("glb", {}).get("models", {}).items():
+            require(model["triangles"] == {p.name: len(p.triangles) for p in read[key]},
+                    f"{layout.root / 'report.json'}: glb.models.{key}.triangles differ from the file's")
+
+
+def _near_decimated(path: Path, got: Any, want: Any, source: Any, cell: float) -> None:
+    """A decimated part decimated again here from a float32 copy of its source (``want``): its triangle count
+    within 1 % of ``want``'s and every vertex within a cube's diagonal of a source vertex (a cluster's mean)."""
+    from scipy.spatial import cKDTree
+
+    n, m = len(got.triangles), len(want.triangles)
+    require(got.name == want.name and abs(n - m) <= 0.01 * m,
+            f"{path}: {got.name} has {n} triangles, decimated from its full mesh it has {m}")
+    dist, _ = cKDTree(np.asarray(source.vertices, dtype=float)).query(np.asarray(got.vertices, dtype=float))
+    require(float(dist.max()) <= cell * math.sqrt(3.0) + 1e-6,
+            f"{path}: a vertex of {got.name} is {float(dist.max()):.4f} mm from its full mesh (a cluster's mean is "
+            f"within {cell * math.sqrt(3.0):.4f})")
+
+
+def _same_glb_meshes(path: Path, got: Sequence[Any], want: Sequence[Any]) -> None:
+    """The GLB file's parts (:func:`gearcad.checks.glb.read_glb`) are ``want``'s meshes: names, triangles and float32
+    positions."""
+    require([p.name for p in got] == [p.name for p in want],
+            f"{path}: parts {[p.name for p in got]}, expected {[p.name for p in want]}")
+    for g, w in zip(got, want, strict=True):
+        require(len(g.triangles) == len(w.triangles),
+                f"{path}: {w.name} has {len(g.triangles)} triangles, the design's files give {len(w.triangles)}")
+        require(np.array_equal(g.triangles, w.triangles)
+                and np.array_equal(g.vertices, np.asarray(w.vertices, dtype=np.float32)),
+                f"{path}: {w.name}'s mesh differs from the one its files give")
 
 
 def _section_z(rep: dict[str, Any], name: str) -> float:

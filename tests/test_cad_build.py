@@ -20,6 +20,9 @@ from tests.test_step_structure import _bump_a_digit, _edit, _entity_of
 pytestmark = pytest.mark.cad
 
 ROOT = Path(__file__).resolve().parents[1]
+# A small drive in contact as designed: at deformation coefficient 1.0 (the default) this 60/62 drive has an
+# angle with no tooth in 2D contact (rear 0.50 um backlash at best, middle 30, front 20 um) and no 3D contact at
+# 0 deg; at 1.02 every angle has teeth in contact (rear 0.93, front 0.50 um), without interference.
 CONFIG = """
 [meta]
 name = "small"
@@ -27,6 +30,7 @@ name = "small"
 module = 0.5
 flexspline_teeth = 60
 rigid_teeth = 62
+deformation_coefficient = 1.02
 [rigid]
 profile = "{profile}"
 """
@@ -45,6 +49,11 @@ def built(tmp_path_factory):
     a, b = tmp / "a", tmp / "b"
     r = run("build", str(cfg), "--out", str(a), "-q")
     assert r.returncode == 0, r.stderr
+    # no interference and contact as designed, 2D and 3D: the one warning is the rating's (the 60-tooth cup at
+    # this deformation is not fatigue-safe: safety factor 0.54 at 0 N m, a verdict of its own)
+    warnings = [ln for ln in r.stderr.splitlines() if ln.startswith("gearcad: warning:")]
+    assert len(warnings) == 1 and warnings[0].startswith("gearcad: warning: rating: flexspline fatigue/yield "
+                                                         "safety factor"), r.stderr
     r = run("build", str(cfg), "--out", str(b), "-q", seed="123")
     assert r.returncode == 0, r.stderr
     return a, b
@@ -127,6 +136,94 @@ def test_every_file_reads_back(built):
     fit = rep["rigid_fit"]
     tip = fit["tip_arc"]["radius_mm"]
     assert round(tip, 6) in radii or any(abs(r - tip) < 1e-6 for r in radii)
+
+
+def _moved_vertex(mesh, pick, distance: float):
+    """A copy of ``mesh``'s vertices with the one ``pick(vertices)`` indexes moved ``distance`` mm radially."""
+    import numpy as np
+
+    v = np.array(mesh.vertices)
+    i = pick(v)
+    r = float(np.hypot(v[i, 0], v[i, 1]))
+    v[i, :2] *= (r + distance) / r
+    return v, v[i]
+
+
+def test_every_stl_vertex_on_the_brep_and_a_moved_one_caught(built, tmp_path):
+    """Every STL vertex of the four parts on the B-rep of their STEP files read back (the build's and
+    `gearcad check`'s worker function). Controls: one vertex of the cup's outer cylinder (below the rim), and one
+    of the wave generator's cam (the hub's outer face), moved 0.02 mm radially (twice the chord tolerance): each
+    caught, naming the STL file, 0.0200 mm off its face."""
+    import numpy as np
+
+    from gearcad.checks import CheckError
+    from gearcad.checks.mesh import load_mesh
+    from gearcad.checks.step import MeshOnBrep, read_step, step_summary
+    from gearcad.checks.surfaces import brep_faces, vertices_on_brep
+    from gearcad.config import design_from_dict
+
+    a, _ = built
+    rep = json.loads((a / "report.json").read_text(encoding="utf-8"))
+    tol = rep["export"]["stl_linear_tolerance_mm"]
+    shapes = {n: read_step(str(a / "step" / f"{n}.step"))[0] for n in rep["parts"]}
+    meshes = {n: load_mesh(a / "stl" / f"{n}.stl") for n in rep["parts"]}
+    for n in rep["parts"]:
+        got = vertices_on_brep(n, shapes[n], meshes[n].vertices, meshes[n].faces, tol)
+        assert got["vertices_checked"] == len(meshes[n].vertices) and got["max_distance_mm"] < 5e-5, (n, got)
+    f = design_from_dict({k: v for k, v in rep["inputs"].items() if k != "materials"}).dimensions.flexspline
+    flex = meshes["flexspline"]
+    r = np.hypot(flex.vertices[:, 0], flex.vertices[:, 1])
+    below_rim = flex.vertices[:, 2] < f.length - f.face_width - 0.5
+    on_wall = np.nonzero(below_rim & (np.abs(r - f.wall_outer_radius) < 1e-4))[0]
+    assert len(on_wall) > 10
+
+    wg = meshes["wave_generator"]
+    extrusions = [f for f in brep_faces(shapes["wave_generator"]) if f.kind == "SurfaceOfExtrusion"]
+    on = {f.index: np.nonzero(f.distance(np.asarray(wg.vertices)) < 1e-5)[0] for f in extrusions}
+    cam = min(extrusions, key=lambda f: np.hypot(*np.asarray(wg.vertices)[on[f.index], :2].T).mean())
+    for name, pick in (("flexspline", lambda v: on_wall[len(on_wall) // 2]),
+                       ("wave_generator", lambda v: on[cam.index][len(on[cam.index]) // 2])):
+        v, where = _moved_vertex(meshes[name], pick, 0.02)
+        stl = tmp_path / f"{name}.stl"
+        trimesh.Trimesh(v, meshes[name].faces, process=False).export(str(stl))
+        with pytest.raises(CheckError) as caught:
+            step_summary(str(a / "step" / f"{name}.step"), True, MeshOnBrep(str(stl), tol))
+        message = str(caught.value)
+        assert f"{stl}: the mesh vertex at ({where[0]:.4f}, {where[1]:.4f}, {where[2]:.4f}) mm is 0.0200 mm off" in \
+            message, message
+        print(message)
+
+
+def test_glb_meshes_are_the_stl_meshes_and_a_swapped_or_redecimated_one_is_caught(built, tmp_path):
+    """`gearcad check` holds each GLB part to the STL mesh it re-read (checked against the design), not to
+    report.json's triangle counts. Controls: the assembly with the rigid spline's mesh swapped for the cutter's,
+    and a view file decimated to another budget, each caught naming the file."""
+    import numpy as np
+
+    from gearcad.cad.part import PART_NAMES
+    from gearcad.checks import CheckError
+    from gearcad.checks.glb import read_glb
+    from gearcad.checks.mesh import load_mesh
+    from gearcad.pipeline import _same_glb_meshes
+    from gearcad.report.glb import decimated
+
+    a, _ = built
+    meshes = {n: load_mesh(a / "stl" / f"{n}.stl") for n in PART_NAMES}
+    parts = [MeshPart(n, np.asarray(m.vertices), np.asarray(m.faces), (0.5, 0.5, 0.5)) for n, m in meshes.items()]
+    _same_glb_meshes(a / "glb" / "assembly.glb", read_glb(a / "glb" / "assembly.glb"), parts)
+    cutter = parts[2]
+    swapped = [parts[0], MeshPart("rigid_spline", cutter.vertices, cutter.triangles, cutter.color), *parts[2:]]
+    write_glb(tmp_path / "swapped.glb", swapped)
+    with pytest.raises(CheckError, match=r"swapped.glb: rigid_spline has \d+ triangles, the design's files give \d+"):
+        _same_glb_meshes(tmp_path / "swapped.glb", read_glb(tmp_path / "swapped.glb"), parts)
+    total = sum(len(p.triangles) for p in parts)
+    light, cell = decimated(parts, total // 2)
+    other, other_cell = decimated(parts, total // 3)
+    assert 0 < cell < other_cell
+    write_glb(tmp_path / "view.glb", other)
+    _same_glb_meshes(tmp_path / "view.glb", read_glb(tmp_path / "view.glb"), other)
+    with pytest.raises(CheckError, match=r"view.glb: \w+ has \d+ triangles, the design's files give \d+"):
+        _same_glb_meshes(tmp_path / "view.glb", read_glb(tmp_path / "view.glb"), light)
 
 
 def test_balls_read_back_from_step_and_stl(built):

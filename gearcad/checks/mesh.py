@@ -8,6 +8,7 @@ sketched pitch and measured against the profile.
 
 from __future__ import annotations
 
+import math
 import re
 import zipfile
 from pathlib import Path
@@ -20,6 +21,7 @@ from OCP.BRepAdaptor import BRepAdaptor_Surface
 from OCP.GeomAbs import GeomAbs_Sphere
 from OCP.TopAbs import TopAbs_FACE, TopAbs_REVERSED, TopAbs_SOLID
 from OCP.TopLoc import TopLoc_Location
+from scipy.spatial import cKDTree
 from trimesh.intersections import mesh_plane
 
 from gearcad.cad.export import degenerate_triangles
@@ -31,7 +33,8 @@ from gearcad.checks.limits import MESH_REL_VOLUME
 from gearcad.geometry.curves import polar_angle, rotate
 from gearcad.occ import sub_shapes
 
-__all__ = ["check_mesh", "count_teeth", "load_mesh", "read_3mf", "section_check", "section_points", "toothed_points"]
+__all__ = ["check_mesh", "count_teeth", "load_mesh", "read_3mf", "same_vertices", "section_check", "section_points",
+           "toothed_points"]
 
 
 def load_mesh(path: Path):
@@ -91,6 +94,29 @@ def check_mesh(name: str, mesh, brep_volume: float, per_solid: bool = False, ref
     require(abs(rel) <= MESH_REL_VOLUME, f"{name}: mesh volume differs from {reference} by {rel:+.3%}")
     return {"triangles": int(len(mesh.faces)), "watertight": watertight, "winding_consistent": winding,
             "is_volume": is_volume, "volume_rel_error": rel}
+
+
+def same_vertices(name: str, vertices: np.ndarray, reference: np.ndarray, reference_name: str) -> float:
+    """Every vertex of a mesh file within 1e-6 mm and four single-precision steps a coordinate of the nearest
+    vertex of ``reference``
+    (the same mesh in another file, whose vertices are checked on the B-rep), and one for each; returns the
+    largest distance (mm).
+
+    The 3MF and STL files hold one triangulation, each in its own number format (3MF's decimals round
+    the last float32 digit: up to 3.8e-6 mm a coordinate at 50 mm on the default build).
+    """
+    v, ref = np.asarray(vertices, dtype=float), np.asarray(reference, dtype=float)
+    require(len(v) == len(ref), f"{name}: {len(v)} vertices, {reference_name} has {len(ref)}")
+    dist, index = cKDTree(ref).query(v)
+    shared = len(v) - len(np.unique(index))
+    require(shared == 0, f"{name}: {shared} vertices nearest to a vertex of {reference_name} another one is nearest to")
+    allowed = 1e-6 + 4.0 * math.sqrt(3.0) * np.spacing(np.abs(v).max(axis=1).astype(np.float32)).astype(float)
+    worst = int(np.argmax(dist - allowed))
+    require(dist[worst] <= allowed[worst],
+            f"{name}: the vertex at ({v[worst, 0]:.4f}, {v[worst, 1]:.4f}, {v[worst, 2]:.4f}) mm is "
+            f"{dist[worst]:.2e} mm from every vertex of {reference_name} (allowed {allowed[worst]:.1e} mm: the same "
+            f"mesh in two files)")
+    return float(dist.max())
 
 
 def section_points(mesh, z: float) -> np.ndarray:

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import os
 import signal
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
@@ -45,7 +45,7 @@ from gearcad.checks.step_graph import PLACEMENT_TOLERANCE, Product, StepGraph, c
 from gearcad.forked import Forked
 from gearcad.occ import count_solids, is_valid, volume
 
-__all__ = ["Reimport", "assembly_summary", "check_step", "read_step", "reimport_all", "start_reimport",
+__all__ = ["MeshOnBrep", "Reimport", "assembly_summary", "check_step", "read_step", "reimport_all", "start_reimport",
            "step_summary"]
 
 
@@ -82,19 +82,38 @@ def read_step(path: str) -> tuple[Any, str, list[str]]:
     return XCAFDoc_ShapeTool.GetShape_s(top), _label_name(top), children
 
 
-def step_summary(path: str, transfer: bool = True) -> dict[str, Any]:
+@dataclass(frozen=True)
+class MeshOnBrep:
+    """A mesh file whose every vertex must lie on the B-rep of the STEP file read back beside it
+    (:func:`gearcad.checks.surfaces.vertices_on_brep`), within ``tolerance_mm`` (the chord tolerance)."""
+
+    path: str
+    tolerance_mm: float
+
+
+def step_summary(path: str, transfer: bool = True, mesh: MeshOnBrep | None = None) -> dict[str, Any]:
     """What a STEP file holds, read back in a worker.
 
     Every file: its product tree by :class:`~gearcad.checks.step_graph.StepGraph` (``tree``, ``entities``) and
     the entity count of OCC's parser (``occ_entities``). With ``transfer`` (a part file) also OCC's shape:
     volume, solid count, validity and the XCAF names; without it (an assembly, see :func:`assembly_summary`)
-    the names come from the product tree.
+    the names come from the product tree. With ``mesh`` (an STL file of the part), every vertex of it on the
+    shape read back (``mesh_on_brep``: :func:`~gearcad.checks.surfaces.vertices_on_brep`'s figures).
+
+    Raises:
+        CheckError: a mesh vertex is off the B-rep (naming the mesh file), or the file cannot be read.
     """
     graph = StepGraph(path)
     tree = graph.products()
     out: dict[str, Any] = {"path": path, "entities": len(graph), "tree": tree.to_json()}
     if transfer:
         topo, label, children = read_step(path)
+        if mesh is not None:
+            from gearcad.checks.mesh import load_mesh  # trimesh: only where a mesh is checked
+            from gearcad.checks.surfaces import vertices_on_brep
+
+            m = load_mesh(Path(mesh.path))
+            out["mesh_on_brep"] = vertices_on_brep(mesh.path, topo, m.vertices, m.faces, mesh.tolerance_mm)
         return {"volume_mm3": volume(topo), "solids": count_solids(topo), "valid": is_valid(topo),
                 "label": label, "children": children, **out}
     return {**out, "label": tree.name, "children": tree.child_names(), "occ_entities": _occ_entities(path)}
@@ -188,32 +207,37 @@ class Reimport:
         return self.done
 
 
-def start_reimport(paths: list[Path], workers: int, structure: Sequence[Path] = ()) -> Reimport:
+def start_reimport(paths: list[Path], workers: int, structure: Sequence[Path] = (),
+                   meshes: Mapping[Path, MeshOnBrep] | None = None) -> Reimport:
     """Start reading ``paths`` (shapes transferred) and ``structure`` (assemblies: no transfer) back in ``workers``
-    forked worker processes (0: now, in this process) and return at once.
+    forked worker processes (0: now, in this process) and return at once; ``meshes``: a part file's mesh whose
+    vertices are checked on the shape read back (:func:`step_summary`).
 
     The files are spread over the workers, the costliest first, onto the least loaded one.
     """
-    jobs = [(Path(p), True) for p in paths] + [(Path(p), False) for p in structure]
+    on = {str(p): m for p, m in (meshes or {}).items()}
+    jobs = [(str(p), True, on.get(str(p))) for p in paths] + [(str(p), False, None) for p in structure]
     if workers <= 0:
-        return Reimport([], {str(p): step_summary(str(p), transfer) for p, transfer in jobs})
-    groups: list[list[tuple[str, bool]]] = [[] for _ in range(min(workers, len(jobs)))]
+        return Reimport([], _summaries(jobs))
+    groups: list[list[tuple[str, bool, MeshOnBrep | None]]] = [[] for _ in range(min(workers, len(jobs)))]
     loads = [0.0] * len(groups)
-    for p, transfer in sorted(jobs, key=lambda job: -_cost(*job)):
+    for job in sorted(jobs, key=lambda job: -_cost(*job)):
         k = loads.index(min(loads))
-        groups[k].append((str(p), transfer))
-        loads[k] += _cost(p, transfer)
+        groups[k].append(job)
+        loads[k] += _cost(*job)
     return Reimport([Forked.start(partial(_summaries, g)) for g in groups])
 
 
-def _summaries(group: list[tuple[str, bool]]) -> dict[str, dict[str, Any]]:
+def _summaries(group: list[tuple[str, bool, MeshOnBrep | None]]) -> dict[str, dict[str, Any]]:
     """One worker's files: :func:`step_summary` of each, by path."""
-    return {p: step_summary(p, transfer) for p, transfer in group}
+    return {p: step_summary(p, transfer, mesh) for p, transfer, mesh in group}
 
 
-def _cost(path: Path, transfer: bool) -> float:
-    """Relative CPU of reading ``path`` back (a shape transfer costs about five times the structure read)."""
-    return path.stat().st_size * (1.0 if transfer else 0.2)
+def _cost(path: str, transfer: bool, mesh: MeshOnBrep | None = None) -> float:
+    """Relative CPU of reading ``path`` back (a shape transfer costs about five times the structure read; a mesh
+    checked on it about a third of its STL's size: measured on the default build)."""
+    return Path(path).stat().st_size * (1.0 if transfer else 0.2) + (
+        Path(mesh.path).stat().st_size / 3 if mesh is not None else 0.0)
 
 
 def reimport_all(paths: list[Path], workers: int, structure: Sequence[Path] = ()) -> dict[str, dict[str, Any]]:
