@@ -1,27 +1,29 @@
 """Property sweep through the solids: seeded random designs give valid, watertight parts with the right teeth.
 
-The designs are tests/sweeps.py's, the ring alternately with the fitted and the theoretical profile, from
-GEARCAD_SWEEP_SEED where it is set and seed 1 otherwise. A varied seed found the two defects fixed in session 5
-(a cutter root land of 1e-7 mm, gearcad.geometry.chain.MIN_EDGE, regression test below; the toothed-vertex
-check's float32 margin, tests/test_check_folder.py); seeds 1-4 pass since. The seed stays fixed in CI until
-more seeds have run clean (each seed is 3 designs); set GEARCAD_SWEEP_SEED to explore: a failure prints the
-seed, the case and its TOML tables. Each one either
-builds with every invariant below, or fails validation with a DesignError naming its keys (at most
-MAX_ERROR_FRACTION of the designs drawn) — never a crash or a silently wrong shape:
+The designs are tests/sweeps.py's, the ring alternately with the fitted and the theoretical profile, from the
+sweeps' seed: GEARCAD_SWEEP_SEED where it is set, else a new one every run (printed in the pytest header and in
+every failure, with the case and its TOML tables; GEARCAD_SWEEP_SEED=N repeats it). A varied seed found the two
+defects fixed in session 5 (a cutter root land of 1e-7 mm, gearcad.geometry.chain.MIN_EDGE, regression test
+below; the toothed-vertex check's float32 margin, tests/test_check_folder.py). Each design either builds with
+every invariant below, or fails validation with a DesignError naming its keys -- never a crash or a silently
+wrong shape. At most MAX_DRAWS designs are drawn to find CAD_DESIGNS valid ones: a DesignError for at most
+MAX_ERROR_FRACTION of them (asserted; the 2D sweep of the same generator holds it to 35 % of 40 designs, and
+measured 8-20 % over seeds 1-6):
 
 * every part valid with its solid count, its sketch within the sketch tolerance;
 * every part's volume that recomputed from the design (gearcad check's: profiles, wave-generator layout);
 * each STL watertight, within 0.5 % of the B-rep's volume, with the design's tooth count in its section;
-* every STL vertex of the toothed band on the profile's own outline within the chord tolerance.
+* every STL vertex on the B-rep (every face: closed form, sampled extrusion or B-spline surface) within the
+  chord tolerance, and every vertex of the toothed band on the profile's own outline.
 
 The controls of these checks: tests/test_cad_parts.py (a volume 1e-4 off), tests/test_check_folder.py
-(a vertex 0.2 mm off the outline), tests/test_cad_build.py (corrupted files).
+(a vertex 0.2 mm off the outline), tests/test_cad_build.py (corrupted files, a vertex of the cup and one of the
+wave generator's cam 0.02 mm off the B-rep).
 """
 
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
 import pytest
@@ -32,17 +34,18 @@ from gearcad.cad.export import write_stl
 from gearcad.cad.solids import count_solids, is_valid, volume
 from gearcad.checks.folder import design_volumes, vertices_on_outline
 from gearcad.checks.mesh import check_mesh, count_teeth, load_mesh, section_points, toothed_points
+from gearcad.checks.surfaces import vertices_on_brep
 from gearcad.config import design_from_dict
 from gearcad.geometry import chain
 from gearcad.geometry.chain import compute_profiles
 from gearcad.geometry.curves import rotate
-from tests.sweeps import SLIVER_DESIGN, random_case
+from tests.sweeps import SLIVER_DESIGN, SWEEP_SEED, random_case
 
 pytestmark = pytest.mark.cad
 
-CAD_SEED = int(os.environ.get("GEARCAD_SWEEP_SEED") or 1)
 CAD_DESIGNS = 3  # valid designs built per run (each about 10 s on an idle machine)
-MAX_ERROR_FRACTION = 0.5  # of the designs drawn, until CAD_DESIGNS valid ones are found
+MAX_DRAWS = 10  # designs drawn at most to find them: fewer than 3 valid in 10 at a 20 % error rate: p = 8e-5
+MAX_ERROR_FRACTION = 0.7  # of MAX_DRAWS
 
 
 def outline_points(profile, teeth: int) -> np.ndarray:
@@ -71,6 +74,7 @@ def check_parts(ps, folder) -> None:
         write_stl(part.shape, path, linear, math.radians(design.export.stl_angular_tolerance))
         mesh = load_mesh(path)
         check_mesh(part.name, mesh, vol, per_solid=part.expected_solids > 1)
+        vertices_on_brep(part.name, part.shape, mesh.vertices, mesh.faces, linear)
         if part.name not in outlines:
             continue
         profile, teeth = outlines[part.name]
@@ -89,8 +93,8 @@ def check_parts(ps, folder) -> None:
 
 def test_random_designs_build_valid_solids(tmp_path):
     drawn, errors, built = 0, [], 0
-    for index in range(2000, 2000 + int(CAD_DESIGNS / (1 - MAX_ERROR_FRACTION))):
-        case = random_case(CAD_SEED, index)
+    for index in range(2000, 2000 + MAX_DRAWS):
+        case = random_case(SWEEP_SEED, index)
         case.tables["rigid"]["profile"] = "theoretical" if index % 2 else "fitted"
         drawn += 1
         ps = case.profiles(errors)
@@ -105,8 +109,8 @@ def test_random_designs_build_valid_solids(tmp_path):
         built += 1
         if built == CAD_DESIGNS:
             break
-    assert built == CAD_DESIGNS, f"GEARCAD_SWEEP_SEED={CAD_SEED}: {len(errors)} of {drawn} designs are input " \
-                                 "errors:\n" + "\n".join(errors)
+    assert len(errors) <= MAX_ERROR_FRACTION * MAX_DRAWS and built == CAD_DESIGNS, \
+        f"GEARCAD_SWEEP_SEED={SWEEP_SEED}: {len(errors)} of {drawn} designs are input errors:\n" + "\n".join(errors)
 
 
 
