@@ -13,6 +13,7 @@ import pytest
 from gearcad.config import load_config, template_names, template_path
 from gearcad.geometry.chain import compute_profiles
 from gearcad.output import digest_differences, file_digests
+from gearcad.printing.slicer import find_slicer, mesh_info, slice_stl
 from gearcad.report.meshing_section import meshing_analysis
 from tests.test_cli import run
 
@@ -87,8 +88,9 @@ def test_template_builds_and_passes_its_own_verdicts(name, tmp_path):
 
 
 def _check_printed_build(out, rep):
-    """The printable build's printing outputs: printer checks, coupons, bill of materials, and PrusaSlicer slicing
-    every printed part and coupon with no mesh repair (tests/test_printing.py holds the checks' oracles)."""
+    """The printable build's printing outputs: printer checks, coupons, bill of materials, and PrusaSlicer: every
+    coupon and the wave generator sliced, every printed part's mesh read with no repair (tests/test_printing.py
+    holds the checks' oracles)."""
     printing = rep["printing"]
     assert printing["checks"] and all(c["passed"] for c in printing["checks"])
     assert [a["part"] for a in printing["advice"]] == ["flexspline", "rigid_spline", "wave_generator"]
@@ -110,16 +112,25 @@ def _check_printed_build(out, rep):
     assert "Bill of materials" in html and "Clearance coupons" in html and "How to print each part" in html
     if shutil.which("prusa-slicer") is None:
         return
-    r = run("slice", str(out))
+    # `gearcad slice` on the coupons (6 CPU-s each), then the smallest printed part sliced the way it slices them
+    # and the two larger ones checked by PrusaSlicer (--info: manifold, no repair) without slicing: slicing the
+    # flexspline and rigid spline took 51.7 and 30.6 CPU-s of this test; tests/test_printing.py slices a coupon pair
+    r = run("slice", str(out), "--coupons-only")
     assert r.returncode == 0, r.stderr[-2000:]
     rep = json.loads((out / "report.json").read_text(encoding="utf-8"))
     files = rep["printing"]["slicing"]["files"]
-    assert len(files) == 3 + 2 * len(coupons["steps"])
+    assert len(files) == 2 * len(coupons["steps"])
     for name, f in files.items():
         assert f["manifold"] == "yes" and f["gcode_bytes"] > 10_000 and f["filament_g"] > 0, name
         assert (out / "gcode" / f["gcode"]).is_file() and f"gcode/{f['gcode']}" in rep["files"]
-    assert re.search(r"\d+h", files["stl/flexspline.stl"]["estimated_time"])  # hours for the cup, minutes for coupons
     assert "Sliced by PrusaSlicer" in (out / "report.html").read_text(encoding="utf-8")
+    slicer = find_slicer()
+    assert slicer is not None
+    wg = slice_stl(slicer, out / "stl" / "wave_generator.stl", out / "wave_generator.gcode",
+                   rep["printing"]["slicing"]["options"][:-2])
+    assert wg.info["manifold"] == "yes" and re.search(r"\d+h", wg.estimated_time)  # hours, not minutes
+    for part in ("flexspline", "rigid_spline"):
+        assert mesh_info(slicer, out / "stl" / f"{part}.stl")["manifold"] == "yes"  # raises on any repair
 
 
 @pytest.mark.cad
