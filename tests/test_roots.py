@@ -3,14 +3,16 @@
 from __future__ import annotations
 
 import itertools
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
+from gearcad.config import load_config
 from gearcad.design import CutterInputs, DriveDesign, HobInputs, RigidInputs
 from gearcad.errors import DesignError
 from gearcad.geometry.chain import compute_profiles
-from gearcad.geometry.curves import ArcSegment, LineSegment, cross2, curvature
+from gearcad.geometry.curves import MIN_EDGE, ArcSegment, LineSegment, cross2, curvature
 from gearcad.geometry.roots import MIN_ROOT_CURVATURE_RADIUS_MODULES, check_root_curvature, root_curvatures
 
 SHARP = {"hob": HobInputs(tip_edge_radius=0.0), "cutter": CutterInputs(tip_edge_radius=0.0, root_edge_radius=0.0),
@@ -142,3 +144,41 @@ def test_round_corner_convex_and_concave():
     np.testing.assert_allclose(fill[1].center, [-0.5, 0.5], atol=1e-12)
     assert not fill[1].convex and curvature(fill[1], np.array([0.5]))[0] == pytest.approx(-2.0)
     assert round_corner(floor, wall_in, 2.5) is None
+
+
+def test_ctc_tooth_root_rounding_leaving_a_sliver_of_land_is_an_error(tmp_path):
+    """Regression (2D sweep seed 276668897, case 39): the CTC tooth's root rounding left a root land of 9.2e-5 mm
+    (0.0008 m), an edge shorter than MIN_EDGE; now a DesignError naming the rounding. Control: half the rounding
+    leaves land enough and every piece of the flexspline is at least MIN_EDGE long."""
+    config = tmp_path / "sliver.toml"
+    config.write_text("""
+[drive]
+module = 0.1196
+flexspline_teeth = 89
+rigid_teeth = 91
+deformation_coefficient = 1.061
+[hob]
+pressure_angle = 29.471
+addendum = 0.7611
+dedendum = 0.7921
+[flexspline]
+addendum = 0.6421
+type = "hat"
+profile = "ctc"
+[rigid]
+addendum = 0.5921
+flank_allowance = 0.01
+[meshing]
+angles = 12
+[flexspline_ctc]
+tip_center = [-0.487664, -0.389578]
+root_center = [2.145521, 0.438777]
+""")
+    design, _ = load_config(config)
+    with pytest.raises(DesignError, match="root land of 9.1[0-9]e-05 mm") as err:
+        compute_profiles(design)
+    assert "flexspline_ctc.root_edge_radius" in err.value.keys
+    half = replace(design, flexspline_ctc=replace(design.flexspline_ctc,
+                                                  root_edge_radius=design.flexspline_ctc.root_edge_radius / 2))
+    pieces = [s.length() for s in compute_profiles(half).flexspline.segments]
+    assert min(pieces) >= MIN_EDGE * design.module

@@ -22,6 +22,7 @@ from gearcad.design import DEFAULT_TIP_EDGE_RADIUS, DriveDesign
 from gearcad.errors import DesignError, GeometryError
 from gearcad.geometry.ctc_flexspline import CTCFlexspline
 from gearcad.geometry.curves import (
+    MIN_EDGE,
     ArcSegment,
     LineSegment,
     Profile,
@@ -159,12 +160,6 @@ def ctc_flexspline(design: DriveDesign):
                                       (f.root_center[0], f.root_center[1]), design.flexspline.addendum,
                                       design.hob.addendum, design.dimensions.flexspline.rim_thickness / m,
                                       f.root_edge_radius)
-
-
-# Shortest piece of a segment a rounding may leave (modules). The largest rounding that fits a short land
-# consumed all but 1e-7..4e-7 mm of it (the bisection below converging on the fit); that sliver became an edge of
-# the solid shorter than the STL's float32 resolution, and the cutter's STL was not watertight.
-MIN_EDGE = 1e-3
 
 
 def _round_edge(a: Segment, b: Segment, radius_m: float | None, key: str, depth_key: str, depth: float, what: str,

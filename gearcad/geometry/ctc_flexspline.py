@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gearcad.errors import DesignError
-from gearcad.geometry.curves import ArcSegment, LineSegment, Profile, Segment, round_corner
+from gearcad.geometry.curves import MIN_EDGE, ArcSegment, LineSegment, Profile, Segment, round_corner
 from gearcad.geometry.generation import concentric_land
 from gearcad.geometry.kinematics import neutral_radius
 from gearcad.geometry.rack import CTCRack
@@ -168,6 +168,11 @@ class CTCFlexspline:
         if rounded is None:
             raise DesignError(f"{_KEY}.root_edge_radius", f"a rounding of {self.root_edge_radius / self.module:.4f} m "
                               "does not fit between the root arc and the root circle")
+        land = 2.0 * rounded[-1].length()  # the root land between two teeth (this flank holds half of it)
+        if 0.0 < land < MIN_EDGE * self.module:
+            raise DesignError((f"{_KEY}.root_edge_radius", f"{_KEY}.root_radius"),
+                              f"the root rounding leaves a root land of {land:.2e} mm between the teeth, shorter than "
+                              f"{MIN_EDGE} m: an edge the solids' meshes cannot hold (a smaller rounding leaves more)")
         return [tip_land, tip_arc, line, *rounded]
 
     def left_half(self, extra_tip: float = 0.0) -> list[Segment]:

@@ -29,6 +29,7 @@ __all__ = [
     "ArcSegment",
     "CornerSegment",
     "LineSegment",
+    "MIN_EDGE",
     "MappedSegment",
     "Profile",
     "ProfilePoints",
@@ -50,6 +51,11 @@ __all__ = [
 
 # Labels used in CSV files and reports (see README, "Output contract").
 SEGMENT_LABELS = ("tip_arc", "line", "root_arc", "fillet", "land")
+
+# Shortest piece of a segment a rounding may leave (modules). The largest rounding that fits a short land
+# consumed all but 1e-7..4e-7 mm of it (the bisection in chain._round_edge converging on the fit); that sliver
+# became an edge of the solid shorter than the STL's float32 resolution, and the cutter's STL was not watertight.
+MIN_EDGE = 1e-3
 
 _Angle = TypeVar("_Angle", float, np.ndarray)
 
