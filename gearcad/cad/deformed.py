@@ -38,11 +38,11 @@ from gearcad.cad.assembly import assembly
 from gearcad.cad.export import StepOptions, write_step
 from gearcad.cad.part import DrivePart
 from gearcad.cad.sectors import split_toothed_faces
-from gearcad.cad.sketch import Curve2D, approximate_points, curve_points, dense_polyline_distance, loop_splines
+from gearcad.cad.sketch import Curve2D, approximate_points, curve_points, loop_splines
 from gearcad.cad.solids import count_solids, is_valid, ruled_ring, volume
 from gearcad.cad.tessellate import pitch_samples
 from gearcad.errors import GeometryError
-from gearcad.geometry.curves import polygon_area, rotate
+from gearcad.geometry.curves import polygon_area, polyline_distance, rotate
 from gearcad.geometry.kinematics import field_for_design
 from gearcad.output import OutputLayout
 
@@ -113,7 +113,7 @@ class DeformedRim:
 def _deviation(curves: list[Curve2D], references: list[np.ndarray]) -> float:
     """Largest distance of dense points of each deformed curve from its spline (sampled 4x denser; mm)."""
     on = curve_points(curves, [np.linspace(0.0, 1.0, 4 * len(r)) for r in references])
-    return max(float(dense_polyline_distance(r, p).max()) for r, p in zip(references, on, strict=True))
+    return max(float(polyline_distance(r, p).max()) for r, p in zip(references, on, strict=True))
 
 
 def deformed_rim(design, flexspline: DrivePart, omega: float = 0.0, field=None) -> DrivePart:

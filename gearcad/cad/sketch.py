@@ -39,7 +39,6 @@ from OCP.gp import gp_Ax1, gp_Ax2, gp_Circ, gp_Dir, gp_Pln, gp_Pnt, gp_Trsf
 from OCP.TColgp import TColgp_Array1OfPnt
 from OCP.TColStd import TColStd_Array1OfInteger, TColStd_Array1OfReal
 from OCP.TopoDS import TopoDS, TopoDS_Edge
-from scipy.spatial import cKDTree
 
 from gearcad.errors import DesignError, GeometryError
 from gearcad.geometry.curves import (
@@ -54,7 +53,7 @@ from gearcad.geometry.curves import (
 )
 
 __all__ = ["Arc2D", "BSpline2D", "Curve2D", "Line2D", "ToothSketch", "approximate_points", "bspline_points",
-           "circle_curve", "closed_wire", "curve_points", "dense_polyline_distance", "loop_splines", "planar_face",
+           "circle_curve", "closed_wire", "curve_points", "loop_splines", "planar_face",
            "signed_area", "sketch_profile", "toothed_wire"]
 
 _MIRROR = np.array([-1.0, 1.0])
@@ -347,21 +346,7 @@ def curve_deviation(curve: Curve2D, reference: np.ndarray) -> float:
     else:
         worst = float(polyline_distance(reference, curve.points(np.array([0.0, 1.0]))).max())
     back = curve.points(np.linspace(0.0, 1.0, 2 * len(reference)))
-    return max(worst, float(dense_polyline_distance(back, reference).max()))
-
-
-def dense_polyline_distance(query: np.ndarray, polyline: np.ndarray) -> np.ndarray:
-    """Distance of each query point to an ordered polyline, through its nearest vertices (fast, exact per edge)."""
-    _, idx = cKDTree(polyline).query(query, k=min(3, len(polyline)))
-    idx = np.atleast_2d(idx.T).T
-    # the edges before and after each of the nearest vertices, all at once: (queries, candidates)
-    lo = np.clip(np.concatenate([idx - 1, idx], axis=1), 0, len(polyline) - 2)
-    a, d = polyline[lo], polyline[lo + 1] - polyline[lo]
-    dd = np.einsum("ijk,ijk->ij", d, d)
-    dd[dd == 0] = 1.0
-    q = np.asarray(query)[:, None, :]
-    t = np.clip(np.einsum("ijk,ijk->ij", q - a, d) / dd, 0.0, 1.0)
-    return np.linalg.norm(q - (a + t[..., None] * d), axis=2).min(axis=1)
+    return max(worst, float(polyline_distance(back, reference).max()))
 
 
 def _segment_curve(seg: Segment, tol: float) -> tuple[Curve2D, float]:

@@ -26,11 +26,10 @@ from trimesh.intersections import mesh_plane
 
 from gearcad.cad.export import degenerate_triangles
 from gearcad.cad.part import DrivePart
-from gearcad.cad.sketch import dense_polyline_distance
 from gearcad.checks import CheckError, require
 from gearcad.checks.folder import count_teeth
 from gearcad.checks.limits import MESH_REL_VOLUME
-from gearcad.geometry.curves import polar_angle, rotate
+from gearcad.geometry.curves import polar_angle, polyline_distance, rotate
 from gearcad.occ import sub_shapes
 
 __all__ = ["check_mesh", "count_teeth", "load_mesh", "read_3mf", "same_vertices", "section_check", "section_points",
@@ -146,7 +145,7 @@ def section_check(part: DrivePart, mesh, tolerance: float) -> dict[str, Any]:
     local = rotate(toothed, -k * pitch)
     prof = sk.profile.sample(4000).points
     ref = np.vstack([rotate(prof, pitch)[:-1], prof, rotate(prof, -pitch)[1:]])
-    dist = dense_polyline_distance(local, ref)
+    dist = polyline_distance(local, ref)
     worst = float(dist.max())
     require(worst <= tolerance, f"{part.name}: the mesh section is {worst:.2e} mm from the profile "
                                 f"(allowed {tolerance:.2e} mm)")

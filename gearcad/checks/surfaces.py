@@ -36,8 +36,8 @@ from OCP.TopAbs import TopAbs_FACE
 from scipy.interpolate import BSpline
 from scipy.spatial import cKDTree
 
-from gearcad.cad.sketch import dense_polyline_distance
 from gearcad.checks import require
+from gearcad.geometry.curves import polyline_distance
 from gearcad.occ import sub_shapes
 
 __all__ = ["PLACED", "PROJECTION_PRECISION", "SAMPLE_CHORD", "BrepFace", "brep_faces", "vertices_on_brep"]
@@ -69,7 +69,7 @@ def _polyline_distance(points: np.ndarray, curve: Any, direction: np.ndarray, fi
     e1 = np.cross(d, [1.0, 0.0, 0.0] if abs(d[0]) < 0.9 else [0.0, 1.0, 0.0])
     e1 /= np.linalg.norm(e1)
     frame = np.column_stack([e1, np.cross(d, e1)])  # the plane normal to the extrusion
-    return dense_polyline_distance(points @ frame, line @ frame)
+    return polyline_distance(points @ frame, line @ frame)
 
 
 def _bspline_extrusion(s: Any) -> tuple[Any, np.ndarray, float, float] | None:

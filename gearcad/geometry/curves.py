@@ -632,7 +632,10 @@ def polyline_distance(query: np.ndarray, polyline: np.ndarray) -> np.ndarray:
 
     Only edges that can hold the nearest point are measured: with ``d`` the distance to the nearest
     vertex (a k-d tree) and ``L`` the longest edge, an edge closer than ``d`` has an end point within
-    ``d + L / 2``; the minimum over those candidate edges is the exact minimum over all edges.
+    ``d + L / 2``. The edges either side of the query's :data:`NEAR_VERTICES` nearest vertices are measured
+    at once; where the farthest of those vertices is still within ``d + L / 2`` (a polyline with an edge much
+    longer than its spacing), the edges of every vertex within that reach are. Either way the minimum over
+    the candidate edges is the exact minimum over all edges.
     """
     q = np.asarray(query, dtype=float).reshape(-1, 2)
     poly = np.asarray(polyline, dtype=float)
@@ -641,26 +644,41 @@ def polyline_distance(query: np.ndarray, polyline: np.ndarray) -> np.ndarray:
     if len(poly) == 1:
         return np.linalg.norm(q - poly[0], axis=1)
     a, d = poly[:-1], np.diff(poly, axis=0)
-    dd = np.einsum("ij,ij->i", d, d)
+    dd = d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1]
     dd[dd == 0] = 1.0
     tree = cKDTree(poly)
-    nearest, _ = tree.query(q)
-    reach = nearest + 0.5 * float(np.sqrt(dd.max())) * (1.0 + 1e-9) + 1e-12
-    near_vertices = tree.query_ball_point(q, reach)
-    counts = np.array([len(v) for v in near_vertices])
-    vertex = np.concatenate([np.asarray(v, dtype=int) for v in near_vertices])
-    owner = np.repeat(np.arange(len(q)), counts)
-    # the edges on either side of each near vertex
-    edge = np.concatenate([vertex - 1, vertex])
-    owner = np.concatenate([owner, owner])
-    ok = (edge >= 0) & (edge < len(a))
-    edge, owner = edge[ok], owner[ok]
-    rel = q[owner] - a[edge]
-    t = np.clip(np.einsum("ij,ij->i", rel, d[edge]) / dd[edge], 0.0, 1.0)
-    dist = np.linalg.norm(rel - t[:, None] * d[edge], axis=1)
-    out = np.full(len(q), np.inf)
-    np.minimum.at(out, owner, dist)
+    k = min(NEAR_VERTICES, len(poly))
+    vertex_dist, vertex = tree.query(q, k=k)
+    vertex_dist, vertex = vertex_dist.reshape(len(q), k), vertex.reshape(len(q), k)
+    reach = vertex_dist[:, 0] + 0.5 * float(np.sqrt(dd.max())) * (1.0 + 1e-9) + 1e-12
+    # the edges before and after each near vertex: (queries, 2 k); the first and last vertex repeat an edge
+    edge = np.clip(np.concatenate([vertex - 1, vertex], axis=1), 0, len(a) - 1)
+    out = _edge_distance(q[:, None, :], a[edge], d[edge], dd[edge]).min(axis=1)
+    open_ = np.flatnonzero(vertex_dist[:, -1] <= reach) if k < len(poly) else np.empty(0, dtype=int)
+    if len(open_):  # vertices within reach beyond the k nearest: every vertex within reach
+        near_vertices = tree.query_ball_point(q[open_], reach[open_])
+        counts = np.array([len(v) for v in near_vertices])
+        owner = np.repeat(np.arange(len(open_)), counts)
+        ball = np.concatenate([np.asarray(v, dtype=int) for v in near_vertices])
+        edge = np.clip(np.concatenate([ball - 1, ball]), 0, len(a) - 1)
+        owner = np.concatenate([owner, owner])
+        dist = _edge_distance(q[open_][owner], a[edge], d[edge], dd[edge])
+        least = np.full(len(open_), np.inf)
+        np.minimum.at(least, owner, dist)
+        out[open_] = least
     return out
+
+
+NEAR_VERTICES = 4
+"""Nearest vertices whose edges :func:`polyline_distance` measures for every query at once."""
+
+
+def _edge_distance(q: np.ndarray, a: np.ndarray, d: np.ndarray, dd: np.ndarray) -> np.ndarray:
+    """Distance of points ``q`` from the edges ``a + t d`` (``0 <= t <= 1``, ``dd = |d|^2``), elementwise."""
+    rx, ry = q[..., 0] - a[..., 0], q[..., 1] - a[..., 1]
+    t = np.clip((rx * d[..., 0] + ry * d[..., 1]) / dd, 0.0, 1.0)
+    ex, ey = rx - t * d[..., 0], ry - t * d[..., 1]
+    return np.sqrt(ex * ex + ey * ey)
 
 
 def corner_between(a: Segment, b: Segment, label: str, tol: float = 1e-10) -> CornerSegment | None:

@@ -4,14 +4,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 
 from gearcad.rating.rate import DriveRating, LoadCase
-from gearcad.report.plots import save_figure as _save
+from gearcad.report.plots import new_figure, save_figure
 
 __all__ = ["plot_rating"]
 
@@ -22,7 +18,7 @@ _MARKERS = {"rear": "v", "middle": "o", "front": "^"}
 def plot_rating(rating: DriveRating, case: LoadCase, folder: Path, formats: tuple[str, ...] = ("png",)) -> list[Path]:
     """``rating_stress``, ``rating_load`` and ``rating_contact`` plots of one load case."""
     out = []
-    fig, ax = plt.subplots(figsize=(9, 4.5))
+    fig, (ax,) = new_figure((9, 4.5), left=0.85, right=0.2, bottom=0.6, top=0.4)
     for name, rim in rating.rim.items():
         deg = np.degrees(rim.phi)
         ax.plot(deg, rating.rim_kt * rim.root, _STYLES.get(name, "-"), color="tab:red", label=f"root x K_t, {name}")
@@ -33,13 +29,13 @@ def plot_rating(rating: DriveRating, case: LoadCase, folder: Path, formats: tupl
     ax.set_title(f"Rim bending stress round the flexspline (K_t = {rating.rim_kt:.2f})")
     ax.legend(fontsize=7, ncol=2)
     ax.grid(alpha=0.3)
-    out += _save(fig, folder, "rating_stress", formats)
+    out += save_figure(fig, folder, "rating_stress", formats)
 
     torque = case.torque / 1e3
     for stem, data, ylabel, title in (
             ("rating_load", case.forces, "circumferential force per pair and slice (N)", "Load per tooth"),
             ("rating_contact", case.contact_stress, "Hertzian contact stress (MPa)", "Contact stress per tooth")):
-        fig, ax = plt.subplots(figsize=(9, 4.5))
+        fig, (ax,) = new_figure((9, 4.5), left=0.85, right=0.2, bottom=0.6, top=0.4)
         for name, values in data.items():
             sweep = rating.setup.sweeps[name]
             loaded = values > 0
@@ -50,5 +46,5 @@ def plot_rating(rating: DriveRating, case: LoadCase, folder: Path, formats: tupl
         ax.set_title(f"{title} at T = {torque:.3g} N·m")
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3)
-        out += _save(fig, folder, stem, formats)
+        out += save_figure(fig, folder, stem, formats)
     return out
