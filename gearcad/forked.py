@@ -8,8 +8,11 @@ build123d) starts at once instead of paying them again as a fresh interpreter do
 
 from __future__ import annotations
 
+import ctypes
 import os
 import pickle
+import signal
+import sys
 import tempfile
 import time
 from collections.abc import Callable
@@ -40,9 +43,12 @@ class Forked:
         fd, name = tempfile.mkstemp(prefix="gearcad-", suffix=".pickle")
         os.close(fd)
         t0 = time.perf_counter()
+        parent = os.getpid()
         pid = os.fork() if hasattr(os, "fork") else None
         if pid in (0, None):
             try:
+                if pid == 0:
+                    _die_with(parent)
                 Path(name).write_bytes(_outcome(fn, t0))
             finally:
                 if pid == 0:
@@ -61,6 +67,26 @@ class Forked:
         if not ok:
             raise value
         return value
+
+
+def _die_with(parent: int) -> None:
+    """Linux: have the kernel kill this child when its parent dies.
+
+    A build or ``gearcad profiles`` killed with SIGKILL cannot stop its children; one left running wrote into
+    the dead run's staging folder after the next run had started, so the next run's sweep took the folder for a
+    live one and left it (tests/test_faults.py). Elsewhere nothing changes.
+    """
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+    except (OSError, AttributeError):
+        return
+    if os.getppid() != parent:  # the parent died before prctl took effect
+        os._exit(1)
+
+
+_PR_SET_PDEATHSIG = 1  # linux/prctl.h
 
 
 def _outcome(fn: Callable[[], Any], t0: float) -> bytes:
