@@ -262,12 +262,15 @@ def test_balls_read_back_from_step_and_stl(built):
     count, label = connected_components(graph, directed=False)
     tol = rep["export"]["stl_linear_tolerance_mm"]
     ball_volume = np.pi * d**3 / 6
+    # a mesh with its vertices on the sphere and every triangle within the chord tolerance of it holds between the
+    # inscribed sphere's volume and the ball's (a 1.5 mm ball at 0.01 mm: -3.9 %; a ball 0.05 mm too large: +10 %)
+    least_volume = (1 - tol / (d / 2)) ** 3
     balls = 0
     for k in range(count):
         tri = mesh.triangles[label == k]
         extents = tri.reshape(-1, 3).max(axis=0) - tri.reshape(-1, 3).min(axis=0)
         vol = np.einsum("ij,ij->i", tri[:, 0], np.cross(tri[:, 1], tri[:, 2])).sum() / 6
-        balls += bool(np.all(np.abs(extents - d) <= 2 * tol) and abs(vol / ball_volume - 1) < 0.02)
+        balls += bool(np.all(np.abs(extents - d) <= 2 * tol) and least_volume - 1e-6 <= vol / ball_volume <= 1 + 1e-6)
     # exactly n ball-shaped pieces; hub and races touch along whole faces (shared STL vertices, edges of four
     # triangles), which face adjacency does not join, so they come in several pieces
     assert balls == n and count > n
