@@ -85,13 +85,15 @@ def test_the_deformed_files_are_read_back_as_soon_as_the_child_writes_them(tmp_p
     def fails_after_the_rim(ps, parts, layout, omega, written):
         layout.deformed_step.write_text("ISO-10303-21;\nHEADER;\n")
         written(layout.deformed_step)
-        started.extend(_children())
+        # only the worker this export started: earlier tests may leave children of their own in this process
+        started.extend(set(_children()) - earlier)
         raise RuntimeError("the assembly could not be written")
 
     def _children() -> list[int]:  # this process's children (Linux)
         return [int(p) for p in Path(f"/proc/{os.getpid()}/task/{os.getpid()}/children").read_text().split()]
 
     monkeypatch.setattr(gearcad.cad.deformed, "write_deformed", fails_after_the_rim)
+    earlier = set(_children())
     with pytest.raises(RuntimeError, match="assembly could not be written"):
         _export_deformed(ctx)
     assert started and not set(started) & set(_children())  # control: a worker was running
