@@ -64,6 +64,9 @@ BOLT_THREADS = ("auto", "M2", "M2.5", "M3", "M4", "M5", "M6", "M8", "M10", "M12"
 # Tool tip edges are rounded by this much (modules) unless the config says otherwise: see the README,
 # "Root fillets", for why (FE stress concentration of the flexspline root against the rounding).
 DEFAULT_TIP_EDGE_RADIUS = 0.3
+# The parts' own tooth tip edges (tip arc meeting tip land) are rounded by this much (modules) unless the config
+# says otherwise, or by the largest rounding that fits the tip arc: see the README, "Tip edges".
+DEFAULT_PART_TIP_EDGE_RADIUS = 0.1
 
 
 @dataclass(frozen=True)
@@ -153,6 +156,10 @@ class FlexsplineInputs:
                           "Rating) or of a [materials.NAME] table in the config")
     print_clearance: float = param(0.0, "mm", "flank clearance for printed prototypes: the tooth outline moves this "
                                    "far into the material along its normals", minimum=0.0)
+    tip_edge_radius: float | None = param(None, "m", "rounding of the flexspline tooth's tip edge (where its flank "
+                                          "meets its tip circle), a tangent arc; 0 leaves a sharp corner (an edge "
+                                          "contact, not rated by Hertz); default 0.1, or the largest that fits the "
+                                          "tip arc", minimum=0.0)
     bolt_thread: str = param("auto", "-", "ISO metric screw of the bolt holes (bill of materials): `auto` takes the "
                              "largest whose ISO 273 medium clearance hole fits the hole (as printed for a printed "
                              "part); a named one is checked against its fine clearance hole", choices=BOLT_THREADS)
@@ -199,6 +206,10 @@ class RigidInputs:
                                            "flexspline tooth that generates it (extended by the clearance) is rounded "
                                            "by this; 0 leaves a sharp corner; default 0.3, or less where that would "
                                            "reach beyond rigid.clearance", minimum=0.0)
+    tip_edge_radius: float | None = param(None, "m", "rounding of the rigid tooth's tip edge (where its flank meets "
+                                          "its tip circle), a tangent arc, on the fitted and the theoretical profile; "
+                                          "0 leaves a sharp corner (an edge contact, not rated by Hertz); default "
+                                          "0.1, or the largest that fits the tip arc", minimum=0.0)
 
 
 @dataclass(frozen=True)

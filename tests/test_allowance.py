@@ -119,7 +119,8 @@ SIXTY_AT_15 = {"drive": {"module": 0.5, "flexspline_teeth": 60, "rigid_teeth": 6
 
 
 def test_no_allowance_frees_says_where_and_why():
-    """60/62 at 15 degrees overlaps by 0.033 m in its rear section even at the largest allowance (0.2 m): the
+    """60/62 at 15 degrees overlaps by 0.012 m in its rear section even at the largest allowance (0.2 m; its tip
+    edges, rounded, against each other; with sharp ones it was 0.033 m): the
     error names the section, the flank, the overlap left and the allowance it would need (linear, slope m), and a
     sweep row of that design carries it as an invalid point."""
     from gearcad.explore.evaluate import evaluate_point
@@ -128,8 +129,8 @@ def test_no_allowance_frees_says_where_and_why():
         compute_profiles(design_from_dict(SIXTY_AT_15))
     msg = str(err.value)
     assert err.value.keys == ("rigid.flank_allowance",)
-    for words in ("largest allowance, 0.2 m", "overlap of 0.03", "rear section", "left flank", "deg from the major",
-                  "grows by 1.000 m per m", "monotone", "would need about 0.23"):
+    for words in ("largest allowance, 0.2 m", "overlap of 0.012", "rear section", "left flank", "deg from the major",
+                  "grows by 1.000 m per m", "monotone", "would need about 0.21"):
         assert words in msg, (words, msg)
     # independent: whole analyses at given allowances find that overlap, there, and the slope the message states
     overlap = float(msg.split("overlap of ")[1].split(" m")[0])

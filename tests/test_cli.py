@@ -34,7 +34,7 @@ def test_profiles_contract(profiles_out):
         rows = list(csv.reader(path.open()))
         assert rows[0] == ["x_mm", "y_mm", "segment"]
         assert len(rows) > 1000
-        assert {r[2] for r in rows[1:]} <= {"tip_arc", "line", "root_arc", "fillet", "land"}
+        assert {r[2] for r in rows[1:]} <= {"tip_arc", "line", "root_arc", "fillet", "tip_edge", "land"}
     assert (profiles_out / "plots" / "profiles.png").stat().st_size > 10_000
     assert (profiles_out / "plots" / "fit_error.png").is_file()
     rep = json.loads((profiles_out / "report.json").read_text(encoding="utf-8"))

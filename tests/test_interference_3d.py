@@ -48,10 +48,12 @@ def default_drive():
 
 @pytest.fixture(scope="module")
 def small_drive():
-    # the former fixed default allowance 0.01 m, which leaves the ~3 um rear-face overlap the tests below measure
-    # ("auto" removes it)
+    # a fixed allowance of 0.002 m leaves the ~3 um rear-face overlap the tests below measure ("auto" removes it).
+    # It was 0.01 m (the former default) while the tip edges were sharp: the overlap was the flexspline's tip
+    # corner on the rigid tip arc, and the rounded tip edge (flexspline.tip_edge_radius) opens it to +0.9 um; at
+    # 0.004 m the overlap (2.1 um of backlash) is 0.94 um deep in 3D
     return _parts(DriveDesign(drive=DriveInputs(flexspline_teeth=100, rigid_teeth=102),
-                              rigid=RigidInputs(flank_allowance=0.01)))
+                              rigid=RigidInputs(flank_allowance=0.002)))
 
 
 @pytest.fixture(scope="module")
@@ -249,7 +251,10 @@ def test_local_bump_on_either_mate_is_flagged_with_its_location(default_drive, d
     p = np.array([tight["x_mm"], tight["y_mm"]])
     # the lens centre is inside the rigid material, so its nearest surface point is outward from it
     foot, n = _foot_and_normal(sec, p, _foot_and_normal(sec, p, np.ones(2))[0] - p)
-    z = tight["z_mm"] + 0.15
+    # 0.15 mm into the face from the contact: the tightest contact is at the front face since the tip edges are
+    # rounded (it was at the rear, where + 0.15 mm was inside the face; at the front it put the bump beyond it)
+    face_end = d.dimensions.flexspline.length
+    z = tight["z_mm"] + (0.15 if tight["z_mm"] + 0.25 <= face_end else -0.15)
     bumped = dataclasses.replace(M, mates={**M.mates, "rigid_spline": M.mates["rigid_spline"] + _bump(foot, n, z)})
     r = interference_3d(d, parts, angles_deg=[0.0], ps=ps, meshes=bumped, min_gap=False)
     w = r["worst"][0]
@@ -323,7 +328,7 @@ def test_overdeformed_design_interferes_like_the_2d_model(small_drive):
 
 
 def test_small_design_rear_face_overlap_matches_2d(small_drive):
-    """100/102 teeth: the 2D analysis finds a ~3 um overlap at the rear face, ~65 deg from the major axis.
+    """100/102 teeth: the 2D analysis finds a ~3 um overlap at the rear face, ~61 deg from the major axis.
 
     So does the 3D check, with about the volume the 2D overlap areas integrate to.
     """
@@ -333,17 +338,21 @@ def test_small_design_rear_face_overlap_matches_2d(small_drive):
     f = d.dimensions.flexspline
     zs = np.linspace(f.length - f.face_width, f.length - f.face_width + 0.6, 61)
     model = MeshingModel(ps.flexspline, ps.rigid_fitted, field.deformation, d.z_f, d.z_c, d.rigid_pitch_radius)
-    areas = [float(analyse_meshing(model.with_deformation(field.deformation.scaled(z / f.length)),
-                                   np.array([0.0]), 1e-3, 1e-6).area.sum()) for z in zs]
+    sweeps = [analyse_meshing(model.with_deformation(field.deformation.scaled(z / f.length)), np.array([0.0]), 1e-3,
+                              1e-6) for z in zs]
+    areas = [float(sw.area.sum()) for sw in sweeps]
     v2d = float(np.trapezoid(areas, zs))
     assert areas[0] > 0 and areas[-1] == 0  # 2D: only the rear end of the face overlaps
     assert r["interference"] == [True]
-    # measured 1.65e-5 (3D) vs 1.90e-5 mm^3 (2D): um-deep, near the mesh noise
+    # um-deep, near the mesh noise (2D: 4.48e-5 mm^3)
     assert r["volume_mm3"][0] == pytest.approx(v2d, rel=0.25)
-    # where the 2D analysis has it (measured: 1.8 um, 64.9 deg from the major axis, 0.55 mm into the face)
+    # where the 2D analysis has it (2D: 3.1 um of backlash overlap, 61.2 deg from the major axis, 0.28 mm into the
+    # face)
+    tooth = int(np.nanargmin(sweeps[0].backlash[0]))
     w = r["worst"][0]
     assert w["nearest_section"] == "rear" and w["z_mm"] < zs[-1]
-    assert 64.0 < abs(w["from_major_axis_deg"]) < 66.0
+    assert abs(w["from_major_axis_deg"]) == pytest.approx(abs(math.degrees(sweeps[0].from_major_axis[0, tooth])),
+                                                          abs=1.0)
     assert 1.0 < w["depth_um"] < 5.0
 
 

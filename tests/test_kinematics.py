@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -11,7 +12,7 @@ import shapely
 
 from gearcad.design import DriveDesign, DriveInputs
 from gearcad.errors import DesignError
-from gearcad.geometry.chain import compute_profiles
+from gearcad.geometry.chain import compute_profiles, conjugate_pair
 from gearcad.geometry.ctc_flexspline import CTCFlexspline
 from gearcad.geometry.curves import Profile, polyline_distance
 from gearcad.geometry.envelope import ToothMotion, compare_profiles, envelope_diagnostics, kinematic_rigid_profile
@@ -167,7 +168,9 @@ def test_envelope_residual_and_internal_model(drive100, model):
     assert diag.without_contact == 0
     assert diag.max_residual_mm_per_rad < 1e-9
     prof, _ = kinematic_rigid_profile(ps.flexspline_generating_half, motion, d.rigid_tip_radius)
-    cmp = compare_profiles(prof, ps.rigid_theoretical)
+    # the conjugate as generated: the part's outline has its tip edge rounded (rigid.tip_edge_radius), no conjugate
+    sharp = conjugate_pair(replace(d, rigid=replace(d.rigid, tip_edge_radius=0.0))).rigid_theoretical
+    cmp = compare_profiles(prof, sharp)
     # the internal-gear model is a close approximation of the deformed motion (far below the module)
     assert cmp["max_mm"] < 0.005 * d.module
 

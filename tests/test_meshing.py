@@ -302,9 +302,10 @@ def test_backlash_bound_is_an_upper_bound_at_the_tightest_angles(drive):
 
 def test_backlash_estimate_finds_the_analysis_smallest(drive):
     """min_backlash_estimate (every sixth angle, then every angle around the two tightest) gives the whole analysis'
-    smallest backlash at three allowances, and so does every fifth angle with its candidates, although the tightest
-    placement (angle 54 of 180, its mirror image 126) is on none of those angles; control: every fifth angle
-    without candidates misses it by 0.14 um, which the same comparison catches."""
+    smallest backlash at three allowances, and so does every ninth angle with its candidates, although the tightest
+    placement (angle 60 of 180, its mirror image 120) is on none of those angles; control: every ninth angle
+    without candidates misses it by 0.020 um, which the same comparison catches (with the rounded tip edges; with
+    sharp ones it was angle 54, and every fifth angle missed it by 0.14 um)."""
     from gearcad.geometry.meshing import analyse_drive, min_backlash_estimate
 
     _, ps, _, _ = drive
@@ -314,6 +315,6 @@ def test_backlash_estimate_finds_the_analysis_smallest(drive):
         args = (other.design, other.flexspline, other.rigid_fitted)
         whole = analyse_drive(*args).min_backlash
         assert min_backlash_estimate(*args) == pytest.approx(whole, abs=1e-12)
-        assert min_backlash_estimate(*args, coarse=5) == pytest.approx(whole, abs=1e-12)
-        coarse = min_backlash_estimate(*args, coarse=5, candidates=0)
+        assert min_backlash_estimate(*args, coarse=9) == pytest.approx(whole, abs=1e-12)
+        coarse = min_backlash_estimate(*args, coarse=9, candidates=0)
         assert coarse > whole + 1e-5

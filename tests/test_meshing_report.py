@@ -47,7 +47,8 @@ def test_flexspline_given_directly_as_ctc():
 
     ps = compute_profiles(DriveDesign(flexspline=FlexsplineInputs(profile="ctc")))
     kinds = {(s.label, s.kind) for s in ps.flexspline.segments}
-    assert kinds <= {("tip_arc", "arc"), ("line", "line"), ("root_arc", "arc"), ("fillet", "arc"), ("land", "arc")}
+    assert kinds <= {("tip_arc", "arc"), ("line", "line"), ("root_arc", "arc"), ("fillet", "arc"), ("tip_edge", "arc"),
+                     ("land", "arc")}
     d = ps.design
     r = np.hypot(*ps.flexspline.sample(800).points.T)
     assert r.max() == pytest.approx(d.flexspline_tip_radius, abs=1e-9)

@@ -17,7 +17,7 @@ import math
 import numpy as np
 import pytest
 
-from gearcad.geometry.curves import polyline_distance, self_intersections
+from gearcad.geometry.curves import TIP_EDGE, polyline_distance, self_intersections
 from tests.oracles import boundary_distance, simulate_hobbing, simulate_internal, tooth_polygon
 
 
@@ -103,9 +103,26 @@ def test_flexspline_matches_simulated_hobbing(fixture, request):
     d = ps.design
     m = d.module
     cut = _simulated_hobbing(ps)
-    pts = ps.flexspline.sample(2 * d.sampling.points_per_flank).points
-    dist = boundary_distance(cut, pts)
-    assert dist.max() <= 1e-4 * m, f"max distance {dist.max() / m:.2e} m"
+    sampled = ps.flexspline.sample(2 * d.sampling.points_per_flank)
+    _matches_but_the_tip_edge(cut, sampled, m, inside=True)
+
+
+def _matches_but_the_tip_edge(region, sampled, m: float, inside: bool) -> None:
+    """Every sample of the outline but its tip-edge rounding on the boundary of the simulated ``region`` within
+    1e-4 m; the rounding's samples (not cut by the tool: an edge break) in the material, within the depth a
+    0.1 m rounding of a corner turning 50 degrees or less reaches, 0.1 (1 / cos 25 deg - 1) m = 0.0103 m.
+
+    ``inside``: the region is the part's material (else the tooth space)."""
+    import shapely
+
+    dist = boundary_distance(region, sampled.points)
+    edge = sampled.labels == TIP_EDGE
+    assert edge.sum() > 10  # the rounding is there
+    assert dist[~edge].max() <= 1e-4 * m, f"max distance {dist[~edge].max() / m:.2e} m"
+    assert dist[edge].max() <= 0.0103 * m
+    # within 1e-6 m of the region's boundary counts as on it (the rounding's tangent points are)
+    covered = shapely.covers(region.buffer((1e-6 if inside else -1e-6) * m), shapely.points(sampled.points[edge]))
+    assert bool(np.all(covered)) if inside else not bool(np.any(covered))
 
 
 def test_simulated_hobbing_sees_the_rounded_edge(default_profiles, sharp_hob_profiles):
@@ -131,10 +148,8 @@ def test_rigid_theoretical_matches_swept_flexspline(default_profiles):
     angles = np.linspace(-0.09, 0.09, 1500)
     swept = simulate_internal(tool, d.center_distance, r_f, r_c, angles)
     space = shapely.union_all([swept, Point(0, 0).buffer(d.rigid_tip_radius, 4096)])
-    pts = ps.rigid_theoretical.sample(2 * d.sampling.points_per_flank).points
-    dist = boundary_distance(space, pts)
     # the buffered disc is a polygon: its chord sag is below 1e-7 mm here
-    assert dist.max() <= 1e-4 * m, f"max distance {dist.max() / m:.2e} m"
+    _matches_but_the_tip_edge(space, ps.rigid_theoretical.sample(2 * d.sampling.points_per_flank), m, inside=False)
 
 
 def test_fitted_rigid_matches_ring_shaped_by_cutter(default_profiles):
@@ -149,15 +164,18 @@ def test_fitted_rigid_matches_ring_shaped_by_cutter(default_profiles):
     angles = np.linspace(-0.14, 0.14, 1500)
     swept = simulate_internal(tool, d.cutter_center_distance, d.cutter_pitch_radius, d.rigid_pitch_radius, angles)
     ring_space = shapely.union_all([swept, Point(0, 0).buffer(d.rigid_tip_radius, 4096)])
-    fitted = ps.rigid_fitted.sample(2 * d.sampling.points_per_flank).points
-    dist = boundary_distance(ring_space, fitted)
-    assert dist.max() <= 1e-4 * m, f"fitted -> shaped: {dist.max() / m:.2e} m"
-    # and the other way: the shaped outline within the tooth space lies on the fitted profile
+    sampled = ps.rigid_fitted.sample(2 * d.sampling.points_per_flank)
+    _matches_but_the_tip_edge(ring_space, sampled, m, inside=False)
+    fitted = sampled.points
+    # and the other way: the shaped outline within the tooth space lies on the fitted profile (but where the
+    # rounded tip edge leaves it)
     half = np.pi / d.z_c
     outline = np.asarray(ring_space.exterior.coords) if hasattr(ring_space, "exterior") else None
     assert outline is not None
     ang = np.arctan2(-outline[:, 0], outline[:, 1])
-    window = outline[np.abs(ang) < 0.9 * half]
+    r = np.hypot(outline[:, 0], outline[:, 1])
+    # the rounding reaches 0.1 m (1 - cos 44 deg) = 0.028 m in from the tip circle
+    window = outline[(np.abs(ang) < 0.9 * half) & (r > d.rigid_tip_radius + 0.03 * m)]
     back = polyline_distance(window, fitted)
     assert back.max() <= 1e-4 * m, f"shaped -> fitted: {back.max() / m:.2e} m"
 

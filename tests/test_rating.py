@@ -403,3 +403,90 @@ def test_comparison_analysis_without_interference_areas_keeps_the_backlash(defau
             assert np.array_equal(getattr(sweep, key), getattr(other, key), equal_nan=True), (name, key)
         assert not other.area.any()
     assert any(s.area.any() for s in full.sweeps.values())
+
+
+# --- tip edges ---------------------------------------------------------------
+
+_SHARP = {"flexspline": FlexsplineInputs(tip_edge_radius=0.0), "rigid": RigidInputs(tip_edge_radius=0.0)}
+
+
+def test_no_outline_keeps_a_tip_corner(default_profiles):
+    """Every part's tip region is rounded (0.1 m on each tip edge, the cutter's 0.3 m or less); control: with both
+    edges at 0 the flexspline's and the rigid spline's tip corners come back, radius 0 (42 and 43.5 degrees)."""
+    from gearcad.geometry.roots import tip_curvatures
+
+    m = default_profiles.design.module
+    tips = tip_curvatures(default_profiles)
+    assert tips["flexspline"].radius == pytest.approx(0.1 * m, rel=1e-9)
+    assert tips["rigid"].radius == pytest.approx(0.1 * m, rel=1e-9)
+    assert tips["cutter"].radius > 0.1 * m
+    for name in ("flexspline", "rigid_theoretical", "rigid_fitted"):
+        assert sum(s.label == "tip_edge" for s in getattr(default_profiles, name).segments) == 2, name
+    sharp = tip_curvatures(compute_profiles(DriveDesign(**_SHARP)))
+    assert sharp["flexspline"].radius == 0.0 and sharp["rigid"].radius == 0.0
+    assert "corner" in sharp["flexspline"].label and "corner" in sharp["rigid"].label
+
+
+def test_a_tip_edge_that_does_not_fit_names_its_key():
+    with pytest.raises(DesignError, match="rigid.tip_edge_radius"):
+        compute_profiles(DriveDesign(rigid=RigidInputs(tip_edge_radius=3.0)))
+    with pytest.raises(DesignError, match="flexspline.tip_edge_radius"):
+        compute_profiles(DriveDesign(flexspline=FlexsplineInputs(tip_edge_radius=3.0)))
+
+
+def _contacts(rr) -> list:
+    r = rr.rating
+    r._ensure_contacts(0.01 * r.setup.module)
+    return [r.contacts(n)[1] for n, _, _ in r.sections]
+
+
+def test_rounded_tip_edges_are_hertz_contacts_with_their_radius():
+    """80/82 at m = 1 (the exploration's case): its contact rating falls monotonically with w0, and from
+    kappa 1.05 on the rigid spline's tip rounding governs, rated by Hertz with its exact radius 0.1 m. The
+    deformation alone leaves the flexspline a safety factor below its target (physical: 0 N·m in fatigue),
+    which the report gives and the warning says. Control: with sharp tip edges the tip corner's pairs are edge
+    contacts outside the criterion, and the contact rating jumps 1.6 -> 108 N·m from kappa 1 to 1.05."""
+    from gearcad.report.rating_section import rating_findings
+
+    rated, sharp = {}, {}
+    for k in (0.95, 1.0, 1.05, 1.1):
+        base = DriveDesign(drive=DriveInputs(module=1.0, flexspline_teeth=80, rigid_teeth=82,
+                                             deformation_coefficient=k))
+        rated[k] = _rated(base, 0.0)
+        if k in (1.0, 1.05):
+            sharp[k] = _rated(replace(base, **_SHARP), 0.0)
+    contact = [rated[k].rated_by["contact"] for k in sorted(rated)]
+    assert all(a >= b for a, b in itertools.pairwise(contact)), contact
+    assert contact[2] < 0.5 * contact[1]
+    rr = rated[1.05]
+    g = governing_contact(rr.rating, rr.rating.at(rr.rated_by["contact"]))
+    assert g["rigid_segment"] == "tip_edge"
+    m = 1.0
+    for cp in _contacts(rr):
+        on = cp.rigid_label == "tip_edge"
+        np.testing.assert_allclose(cp.rigid_curvature[on], 1.0 / (0.1 * m), rtol=1e-6)
+        np.testing.assert_allclose(cp.flex_curvature[cp.flex_label == "tip_edge"], 1.0 / (0.1 * m), rtol=1e-6)
+        assert not cp.edge[on].any()
+    assert not any(t.sharp_tip for t in (rr.rating.flex_table, rr.rating.rigid_table))
+    # fatigue: 0 N·m, and why
+    sf0 = rr.rating.at(0.0).min_fatigue_factor()
+    assert rr.rated_by["fatigue"] == 0.0 and sf0 < rr.rating.setup.fatigue_target
+    rep = rr.rating.report(rr.case, rr.rated_torque, rr.rated_by)
+    rep.update(configured_torque_nm=0.0, meets_targets=False)
+    rep["fatigue"]["safety_factor_without_torque"] = sf0
+    assert any("the deformation alone leaves" in f for f in rating_findings(rep))
+    # control
+    s1, s2 = (sharp[k].rated_by["contact"] for k in (1.0, 1.05))
+    assert s2 > 10 * s1
+    case = sharp[1.05].rating.at(sharp[1.05].rated_by["contact"])
+    assert all(t.sharp_tip for t in (sharp[1.05].rating.flex_table, sharp[1.05].rating.rigid_table))
+    assert any(case.edge[n].any() for n in case.edge)
+    assert all(not case.contact_stress[n][case.edge[n]].any() for n in case.edge)
+
+
+def test_involute_twin_has_rounded_tip_edges_too(default_design):
+    from gearcad.rating.drive import involute_design
+
+    pair = conjugate_pair(involute_design(default_design))
+    assert sum(s.label == "tip_edge" for s in pair.flexspline.segments) == 2
+    assert sum(s.label == "tip_edge" for s in pair.rigid_theoretical.segments) == 2

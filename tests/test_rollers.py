@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import re
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -38,7 +39,11 @@ def default_rollers() -> DriveDesign:
 
 @pytest.fixture(scope="module")
 def two_rollers() -> DriveDesign:
-    return rollers(rollers=2)
+    # sharp tip edges: with the rounded ones (flexspline/rigid.tip_edge_radius 0.1 m) two rollers need a smaller
+    # allowance and keep teeth in contact, so the design no longer shows the warning this case is for
+    d = rollers(rollers=2)
+    return replace(d, flexspline=replace(d.flexspline, tip_edge_radius=0.0),
+                   rigid=replace(d.rigid, tip_edge_radius=0.0))
 
 
 # --- the table and the layout ----------------------------------------------------------------------

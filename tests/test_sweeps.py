@@ -165,12 +165,13 @@ def test_random_designs_are_interference_free_after_the_allowance():
 
 
 def test_meshing_oracle_catches_overlap_and_lost_contact(default_profiles):
-    """Controls: 0.003 m less allowance than the search found overlaps between the analysed angles; 0.05 m more
-    leaves no tooth near the rigid spline at the tightest angle."""
+    """Controls: 0.002 m less allowance than the search found (0.0022 m with the rounded tip edges; 0.003 m less
+    before) overlaps between the analysed angles; 0.05 m more leaves no tooth near the rigid spline at the
+    tightest angle."""
     ps = default_profiles
     d = ps.design
     found = ps.flank_allowance.value
-    for delta, match in ((-0.003, "overlap"), (0.05, "no tooth within")):
+    for delta, match in ((-0.002, "overlap"), (0.05, "no tooth within")):
         other = compute_profiles(replace(d, rigid=replace(d.rigid, flank_allowance=found + delta)))
         other.__dict__["meshing"] = ps.meshing  # the tightest angle of the design the search accepted
         with pytest.raises(AssertionError, match=match):

@@ -77,6 +77,7 @@ MAX_WIRE_EDGES = 2 * SECTOR_EDGES
 _TIE = 1e-9  # mm: vertices this close to the extreme radius count as extreme
 _JOIN_GAP = 1e-9  # mm: side faces whose basis curves meet this closely ...
 _JOIN_ANGLE = 0.02  # rad: ... with tangents this parallel are joined
+_LAND_ANGLE = math.radians(8.0)  # a side face whose row's middle runs this close to about the axis is a land
 
 
 def face_wires(face: TopoDS_Face) -> list[TopoDS_Wire]:
@@ -356,9 +357,42 @@ def _continues(a: _Ruled, b: _Ruled) -> bool:
     return a.v == b.v and all(_smooth_join(ra, rb) for ra, rb in zip(a.rows, b.rows, strict=True))
 
 
+def _middle(r: _Ruled) -> tuple[np.ndarray, np.ndarray]:
+    """Point and unit tangent (x, y) of the near row at its middle."""
+    row = r.rows[0]
+    p, t = gp_Pnt(), gp_Vec()
+    row.D1(0.5 * (row.FirstParameter() + row.LastParameter()), p, t)
+    v = np.array([t.X(), t.Y()])
+    return np.array([p.X(), p.Y()]), v / max(float(np.hypot(*v)), 1e-300)
+
+
+def _ring_cuts(ring: list[int], ruled: dict[int, _Ruled]) -> list[int]:
+    """The faces of a closed ring of side faces (G1 all round: a tooth outline without corners, e.g. the
+    deformed rim with rounded tip edges) at which it is cut into runs: its tip lands.
+
+    A land runs about the axis: the middle of its row is within :data:`_LAND_ANGLE` of perpendicular to the
+    radius (a flank's rounding or fillet turns through more than twice that, the deformation tilts a tooth by
+    ~4 w0 / (z m) rad, a few degrees). Tip and root lands alternate round the ring: a tip land lies farther
+    from the axis than the lands before and after it (by the tooth height). Empty if the ring has no lands.
+    """
+    mids = [_middle(ruled[k]) for k in ring]
+    lands = [i for i, (p, t) in enumerate(mids)
+             if abs(float(p @ t)) < math.sin(_LAND_ANGLE) * max(float(np.hypot(*p)), 1e-300)]
+    if len(lands) < 3:
+        return []
+    radius = [float(np.hypot(*mids[i][0])) for i in lands]
+    n = len(lands)
+    return [ring[lands[i]] for i in range(n) if radius[i] > radius[i - 1] and radius[i] > radius[(i + 1) % n]]
+
+
 def _chains(faces: list[TopoDS_Face]) -> list[list[int]]:
     """Runs of ruled B-spline side faces (indices into ``faces``) that share an edge and continue each other
-    smoothly, in the order of their rows."""
+    smoothly, in the order of their rows.
+
+    A closed ring (every face continues another: no corner anywhere on the outline) is cut at its tip lands
+    (:func:`_ring_cuts`): each tip land stays alone, the faces between two are one run, as where the tip
+    edges were corners.
+    """
     neighbours = _neighbours(faces)
     ruled = {k: r for k, f in enumerate(faces) if (r := _ruled(f)) is not None}
     following: dict[int, int] = {}
@@ -368,10 +402,28 @@ def _chains(faces: list[TopoDS_Face]) -> list[list[int]]:
                     and _continues(r, ruled[j]):
                 following[k] = j
     preceding = {j: k for k, j in following.items()}
+    in_run: set[int] = set()
+    for k in sorted(ruled):  # the open runs' faces
+        if k not in preceding:
+            while k in following and k not in in_run:
+                in_run.add(k)
+                k = following[k]
+            in_run.add(k)
+    for k in sorted(ruled):  # what is left with a follower lies on a closed ring
+        if k in in_run or k not in following:
+            continue
+        ring = [k]
+        while following[ring[-1]] != k:
+            ring.append(following[ring[-1]])
+        in_run.update(ring)
+        for cut in _ring_cuts(ring, ruled):
+            following.pop(preceding.pop(cut), None)
+            if cut in following:
+                preceding.pop(following.pop(cut))
     out = []
     for k in sorted(ruled):
         if k in preceding or k not in following:
-            continue  # inside a run, or alone; closed rings (every face preceded) stay as they are
+            continue  # inside a run, or alone; closed rings without lands (every face preceded) stay as they are
         run = [k]
         while run[-1] in following:
             run.append(following[run[-1]])

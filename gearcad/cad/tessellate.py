@@ -55,12 +55,21 @@ def _thin(points: np.ndarray, tol: float) -> np.ndarray:
     return points[keep]
 
 
+# An arc's chords stay within this fraction of its radius too (at most ``tol``): a tooth's small roundings (a
+# 0.1 m tip edge is 0.05 mm on the default drive) get ~14 chords instead of ~4. Where two convex roundings touch
+# (tip edge on tip edge) both polygons' chords lie inside the material, so the meshes' overlap there is short of
+# the true one by up to both sags: with ``tol`` on each, teeth 0.58 um inside the 4 um contact tolerance of fifty
+# (overlap 0.17 um after the turn) were not seen in 3D.
+ARC_SAG_PER_RADIUS = 4e-4
+
+
 def _curve_points(c: Curve2D, tol: float, dense: int) -> np.ndarray:
-    """Polygon of one Curve2D from start to end, every chord within ``tol`` of the curve."""
+    """Polygon of one Curve2D from start to end, every chord within ``tol`` of the curve (an arc's also within
+    :data:`ARC_SAG_PER_RADIUS` of its radius)."""
     if isinstance(c, Line2D):
         return np.vstack([c.p0, c.p1])
     if isinstance(c, Arc2D):
-        return _arc_points(c, tol)
+        return _arc_points(c, min(tol, ARC_SAG_PER_RADIUS * float(c.radius)))
     pts = c.points(np.linspace(0.0, 1.0, dense))
     # thin to 0.8 tol: the dense polyline itself is within ~tol/100 of the spline
     return _thin(pts, 0.8 * tol)

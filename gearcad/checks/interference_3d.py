@@ -42,8 +42,16 @@ the axial slices.
   by the contact tolerance either way (``meshing.contact_tolerance``, a
   backlash at the rigid pitch circle: the 2D analysis's definition) and
   intersected again; a tooth is in contact where such a lens is deeper than
-  ``d``. The teeth counted per section are compared with the 2D meshing
-  analysis run at the same angles in the rear, middle and front sections.
+  :data:`CONTACT_FLOOR` (1 nm: any overlap). The teeth counted per section are
+  compared with the 2D meshing analysis run at the same angles in the rear,
+  middle and front sections. (Not ``d``: a tooth whose backlash ``b`` is below
+  the tolerance overlaps by ``(tolerance - b) n`` after the turn, ``n`` the
+  circumferential part of its contact normal, and with ``d`` as the floor every
+  tooth within ``d / n`` of the tolerance was dropped, one-sidedly: on the
+  default drive's rounded tip edges, ``n`` ~ 0.3, teeth at 4.42 and 4.96 um
+  against the 5 um tolerance overlapped by 0.31 and 0.012 um, under ``d`` =
+  0.34 um. With any overlap counted the mesh's chords move the boundary by up
+  to ``d / n`` either way.)
 * **Contact with the wave generator**: the radial gap is ``meshing.contact_tolerance``; the verdict is its
   **coverage**: the fraction of the bore's circumference (0.5 deg bins) it
   touches, in the worst axial layer, against ``meshing.bore_coverage``.
@@ -115,6 +123,7 @@ __all__ = [
 
 MATES = ("rigid_spline", "wave_generator")
 COVERAGE_BINS = 720  # bins of the bore circumference for the coverage (0.5 deg)
+CONTACT_FLOOR = 1e-6  # mm: a lens of the rim turned by the contact tolerance deeper than this is a contact
 
 
 @dataclass(frozen=True)
@@ -622,7 +631,8 @@ def _sweep(design, parts, field: DisplacementField, M: DriveMeshes, angles_deg: 
         touching = []
         for sense in (1.0, -1.0):
             turned = rim["base"].rotate((0.0, 0.0, math.degrees(sense * M.gaps["rigid_turn"])))
-            touching += [ln for ln in slice_lenses(turned ^ placed["rigid_spline"], contact_z, d) if ln.depth > d]
+            touching += [ln for ln in slice_lenses(turned ^ placed["rigid_spline"], contact_z, CONTACT_FLOOR)
+                         if ln.depth > CONTACT_FLOOR]
         teeth = {int(frame.sector(ln.x, ln.y)[0]) for ln in touching}
         per_section = {}
         for sec, z in zip(cup.sections(), _section_levels(cup, settings.contact_step), strict=False):

@@ -18,11 +18,12 @@ from functools import cached_property
 
 import numpy as np
 
-from gearcad.design import DEFAULT_TIP_EDGE_RADIUS, DriveDesign
+from gearcad.design import DEFAULT_PART_TIP_EDGE_RADIUS, DEFAULT_TIP_EDGE_RADIUS, DriveDesign
 from gearcad.errors import DesignError, GeometryError
 from gearcad.geometry.ctc_flexspline import CTCFlexspline
 from gearcad.geometry.curves import (
     MIN_EDGE,
+    TIP_EDGE,
     ArcSegment,
     LineSegment,
     Profile,
@@ -200,6 +201,45 @@ def _round_edge(a: Segment, b: Segment, radius_m: float | None, key: str, depth_
     return best
 
 
+def _round_part_tip(a: Segment, b: Segment, radius_m: float | None, key: str, what: str,
+                    module: float) -> list[Segment]:
+    """Round a part's own tooth tip edge, where ``a`` meets ``b`` (one of them the tip land), by a tangent arc.
+
+    ``radius_m`` in modules; 0 keeps the corner; ``None`` takes DEFAULT_PART_TIP_EDGE_RADIUS, or the
+    largest rounding that fits the tip arc where that one does not (bisection to 1e-4 of it). A given
+    radius that does not fit is an error naming ``key``. The rounding is labelled :data:`TIP_EDGE`.
+    """
+    if radius_m == 0.0 or corner_between(a, b, TIP_EDGE) is None:
+        return [a, b]
+
+    def rounded(radius: float) -> list[Segment] | None:
+        out = round_corner(a, b, radius, TIP_EDGE)
+        if out is None or min(out[0].length(), out[2].length()) < MIN_EDGE * module:
+            return None
+        return out
+
+    if radius_m is not None:
+        found = rounded(radius_m * module)
+        if found is None:
+            raise DesignError(key, f"a rounding of {radius_m:.4f} m does not fit {what}")
+        return found
+    largest = DEFAULT_PART_TIP_EDGE_RADIUS * module
+    found = rounded(largest)
+    if found is not None:
+        return found
+    lo, hi = 0.0, largest
+    while hi - lo > 1e-4 * largest:
+        mid = 0.5 * (lo + hi)
+        trial = rounded(mid)
+        if trial is None:
+            hi = mid
+        else:
+            lo, found = mid, trial
+    if found is None:
+        raise DesignError(key, f"no rounding fits {what}")
+    return found
+
+
 def _rounded_within(a: Segment, b: Segment, radius: float, depth: float, min_edge: float) -> list[Segment] | str:
     """The rounded corner (radius in mm), or why not: ``"fit"`` (segments too short, or a piece of one left shorter
     than ``min_edge`` mm) or ``"depth"`` (too deep)."""
@@ -275,13 +315,18 @@ def conjugate_pair(design: DriveDesign) -> ConjugatePair:
         cut = find_undercut(kept)
         return cut.segments + [concentric_land(tip_radius, x, np.pi / 2, convex=True)], cut.undercuts
 
+    def rounded_tip(half: list[Segment]) -> list[Segment]:
+        return half[:-2] + _round_part_tip(half[-2], half[-1], design.flexspline.tip_edge_radius,
+                                           "flexspline.tip_edge_radius", "the flexspline's tip arc", m)
+
     if design.flexspline.profile == "ctc":
         ctc = ctc_flexspline(design)
-        flex_half_part = ctc.left_half()
+        flex_half_part = rounded_tip(ctc.left_half())
         flex_gen_half = ctc.left_half(extra_tip=design.rigid.clearance * m)
         undercuts["flexspline"] = []
     else:
         flex_half_part, undercuts["flexspline"] = flex_half(design.flexspline_tip_radius, "flexspline.addendum")
+        flex_half_part = rounded_tip(flex_half_part)
         flex_gen_half, _ = flex_half(design.flexspline_generating_tip_radius, "rigid.clearance")
     edge_a, edge_b = flex_gen_half[-2:]
     flex_gen_half = flex_gen_half[:-2] + _round_edge(
@@ -315,7 +360,10 @@ def conjugate_pair(design: DriveDesign) -> ConjugatePair:
         if np.arctan2(x[1], x[0]) >= mid_tooth:
             raise DesignError(("rigid.addendum", "hob.pressure_angle"), "pointed rigid-spline tooth at its tip circle")
         rigid_half = [concentric_land(r_tip_c, start, float(np.arctan2(x[1], x[0])), convex=False)] + kept
-    rigid_theoretical = Profile("rigid_theoretical", rigid_half).mirrored_full()
+    # the tip edge is rounded on the part's outline only: the CTC fit fits the conjugate's own flank
+    rigid_theoretical = Profile("rigid_theoretical", _round_part_tip(
+        rigid_half[0], rigid_half[1], design.rigid.tip_edge_radius, "rigid.tip_edge_radius",
+        "the theoretical rigid spline's tip flank", m) + rigid_half[2:]).mirrored_full()
 
     return ConjugatePair(flexspline, flex_gen_half, rigid_half, rigid_theoretical, undercuts)
 
@@ -660,10 +708,9 @@ def _profiles(design: DriveDesign, pair: ConjugatePair | None = None,
     p_end = regen_half[last_ctc].end
     ctc_label = regen_half[last_ctc].label
     tip_part = cut_tip_arc(r_tip_c)
-    exact: list[Segment] = [
+    exact: list[Segment] = _round_part_tip(
         concentric_land(r_tip_c, start, float(np.arctan2(tip_part.start[1], tip_part.start[0])), convex=False),
-        tip_part,
-    ]
+        tip_part, design.rigid.tip_edge_radius, "rigid.tip_edge_radius", "the fitted rigid spline's tip arc", m)
     if ctc_label == "root_arc":
         c0 = np.arctan2(*(line.p1 - root_arc.center)[::-1])
         c1 = np.arctan2(*(p_end - root_arc.center)[::-1])

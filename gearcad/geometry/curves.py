@@ -35,6 +35,8 @@ __all__ = [
     "ProfilePoints",
     "Segment",
     "OffsetSegment",
+    "SEGMENT_LABELS",
+    "TIP_EDGE",
     "cross2",
     "curvature",
     "offset_profile",
@@ -50,7 +52,8 @@ __all__ = [
 ]
 
 # Labels used in CSV files and reports (see README, "Output contract").
-SEGMENT_LABELS = ("tip_arc", "line", "root_arc", "fillet", "land")
+TIP_EDGE = "tip_edge"  # label of a part's rounded tooth tip edge (flexspline.tip_edge_radius, rigid.tip_edge_radius)
+SEGMENT_LABELS = ("tip_arc", "line", "root_arc", "fillet", TIP_EDGE, "land")
 
 # Shortest piece of a segment a rounding may leave (modules). The largest rounding that fits a short land
 # consumed all but 1e-7..4e-7 mm of it (the bisection in chain._round_edge converging on the fit); that sliver
@@ -787,15 +790,25 @@ def offset_profile(profile: Profile, distance: float, join_tol: float = 1e-9) ->
     Tangent joins stay joined. Where the chain has a corner, the two offset
     neighbours either cross (they are trimmed at the crossing) or leave a gap
     (closed by an exact arc of radius ``|distance|`` about the corner, as a
-    true offset curve does). Zero-length corner segments are dropped.
+    true offset curve does). Zero-length corner segments are dropped, and so is
+    a convex arc that the offset shrinks to nothing (radius <= ``-distance``,
+    e.g. a small tip-edge rounding under a print clearance): its offset
+    neighbours cross, as at a corner.
 
     Raises:
         ValueError: the offset is too large for a segment or a corner.
     """
     if distance == 0.0:
         return profile
-    segs = [offset_segment(s, distance) for s in profile.segments if not isinstance(s, CornerSegment)]
-    corners = [s.start for s in profile.segments if not isinstance(s, CornerSegment)][1:]
+
+    def vanishes(s: Segment) -> bool:
+        return isinstance(s, ArcSegment) and s.convex and s.radius + distance <= 0.0
+
+    kept = [s for s in profile.segments if not isinstance(s, CornerSegment) and not vanishes(s)]
+    if not kept:
+        raise ValueError(f"offset {distance} mm removes every segment of {profile.name}")
+    segs = [offset_segment(s, distance) for s in kept]
+    corners = [s.start for s in kept][1:]
     out: list[Segment] = [segs[0]]
     for k in range(1, len(segs)):
         a, b = out[-1], segs[k]

@@ -109,6 +109,9 @@ class CupSection:
     scale: float
 
 
+MIN_SEGMENT_SAMPLES = 24
+
+
 def _left_flank(profile: Profile, samples: int) -> tuple[np.ndarray, np.ndarray]:
     """Points and labels of the left half's flank segments (no lands), end points included, in order."""
     half = profile.segments[: len(profile.segments) // 2]
@@ -117,7 +120,9 @@ def _left_flank(profile: Profile, samples: int) -> tuple[np.ndarray, np.ndarray]
     pts: list[np.ndarray] = []
     labs: list[np.ndarray] = []
     for seg in flank:
-        n = max(4, int(np.ceil(samples * seg.length() / total)) + 1)
+        # at least MIN_SEGMENT_SAMPLES on every segment: a 0.1 m tip-edge rounding is 3 % of the flank and
+        # would get 6 of 160 samples by length, too few to place a contact on it
+        n = max(MIN_SEGMENT_SAMPLES, int(np.ceil(samples * seg.length() / total)) + 1)
         p, _ = seg.evaluate(np.linspace(0.0, 1.0, n))
         if pts:
             p = p[1:]

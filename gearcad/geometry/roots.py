@@ -26,7 +26,7 @@ from gearcad.geometry.chain import ProfileSet
 from gearcad.geometry.curves import Profile, Segment, cross2, curvature
 
 __all__ = ["KINK_ANGLE", "MIN_ROOT_CURVATURE_RADIUS_MODULES", "RootCurvature", "check_root_curvature",
-           "root_curvature", "root_curvatures"]
+           "root_curvature", "root_curvatures", "tip_curvatures"]
 
 # The build fails when a part's root has a smaller radius of curvature than this (modules). A sharp
 # tool corner leaves ~0.01 m (160 teeth; ~0.03 m at 50 teeth), the default roundings 0.3 m.
@@ -120,6 +120,22 @@ def root_curvatures(ps: ProfileSet) -> dict[str, RootCurvature]:
         "cutter": root_curvature(ps.cutter,
                                  (d.rigid_tip_radius - d.cutter.clearance * d.module - d.cutter_center_distance,
                                   d.cutter_pitch_radius), "cutter", "cutter.root_edge_radius"),
+    }
+
+
+def tip_curvatures(ps: ProfileSet) -> dict[str, RootCurvature]:
+    """The smallest radius of curvature of each part's *tip* region (pitch circle to tip circle), where the tip
+    edge roundings are (``flexspline.tip_edge_radius``, ``rigid.tip_edge_radius``, ``cutter.tip_edge_radius``):
+    0 where an edge is left sharp. Reported, not checked (a sharp tip edge is a choice, rated as an edge
+    contact)."""
+    d = ps.design
+    rigid = ps.rigid_fitted if d.rigid.profile == "fitted" else ps.rigid_theoretical
+    return {
+        "flexspline": root_curvature(ps.flexspline, (d.flexspline_pitch_radius + d.shift, d.flexspline_tip_radius),
+                                     "flexspline", "flexspline.tip_edge_radius"),
+        "rigid": root_curvature(rigid, (d.rigid_tip_radius, d.rigid_pitch_radius), "rigid", "rigid.tip_edge_radius"),
+        "cutter": root_curvature(ps.cutter, (d.cutter_pitch_radius, d.rigid_root_radius - d.cutter_center_distance),
+                                 "cutter", "cutter.tip_edge_radius"),
     }
 
 

@@ -25,7 +25,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from gearcad.geometry.curves import Profile, cross2, polar_angle, rotate
+from gearcad.geometry.curves import TIP_EDGE, Profile, cross2, polar_angle, rotate
 from gearcad.geometry.kinematics import Deformation, tooth_poses
 from gearcad.rating.root import sample_curvature
 
@@ -44,6 +44,7 @@ class FlankTable:
     labels: np.ndarray
     radius: np.ndarray
     polar: np.ndarray
+    sharp_tip: bool = True  # the tooth's tip edge is a corner (no rounding labelled TIP_EDGE)
 
     @property
     def arc(self) -> np.ndarray:
@@ -66,7 +67,8 @@ def flank_table(profile: Profile, samples_per_segment: int = 241) -> FlankTable:
     p, n, k, lb = np.vstack(pts), np.vstack(nrm), np.concatenate(kap), np.concatenate(lab)
     r = np.hypot(p[:, 0], p[:, 1])
     order = np.argsort(r, kind="stable")
-    return FlankTable(p[order], n[order], k[order], lb[order], r[order], polar_angle(p[order]))
+    return FlankTable(p[order], n[order], k[order], lb[order], r[order], polar_angle(p[order]),
+                      not any(seg.label == TIP_EDGE for seg in half))
 
 
 @dataclass(frozen=True)
@@ -81,10 +83,14 @@ class ContactPoints:
         lever: height of the contact above the flexspline root circle, along the tooth axis (mm).
         normal_x: tooth-frame x component of the flexspline's contact normal (bending part of the force).
         flex_label, rigid_label: the segments in contact.
-        edge: contact at the rigid tooth's tip corner (rated with the tip arc's curvature, as if the corner
-            were rounded to it) or at the far end of its flank.
-        corner_distance: arc length on the rigid flank from its tip corner to the contact (mm); a Hertz
-            contact wider than this runs over the edge.
+        edge: contact at a sharp tip corner (``tip_edge_radius = 0``) of the rigid tooth (rated with the tip
+            arc's curvature, as if the corner were rounded to it) or of the flexspline tooth, or at the far
+            end of the rigid flank. A rounded tip edge is a flank segment like the others: Hertz with its
+            exact radius.
+        corner_distance: arc length on the rigid flank from its innermost sample (its tip corner, or the end
+            of its tip rounding on the tip circle) to the contact (mm); a Hertz contact wider than this runs
+            over a sharp edge.
+        flex_corner_distance: the same on the flexspline flank, from its outermost sample (mm).
     """
 
     gap: np.ndarray
@@ -98,6 +104,7 @@ class ContactPoints:
     rigid_label: np.ndarray
     edge: np.ndarray
     corner_distance: np.ndarray
+    flex_corner_distance: np.ndarray
 
     @classmethod
     def concatenate(cls, parts: list[ContactPoints]) -> ContactPoints:
@@ -144,7 +151,7 @@ def locate_contacts(flex: FlankTable, rigid: FlankTable, deformation: Deformatio
     below = rcw < rt
     k1 = np.clip(below.sum(axis=1), 1, cw.shape[1] - 1)
     ra, rb = rcw[e, k1 - 1], rcw[e, k1]
-    crosses = (ra < rt) & (rb >= rt)
+    crosses = (ra < rt) & (rb >= rt) & rigid.sharp_tip  # a rounded tip edge is in the table: no corner
     with np.errstate(invalid="ignore", divide="ignore"):
         u = np.where(crosses, (rt - ra) / (rb - ra), 0.0)
     Xk = Xc[e, k1 - 1] + u[:, None] * (Xc[e, k1] - Xc[e, k1 - 1])
@@ -155,11 +162,12 @@ def locate_contacts(flex: FlankTable, rigid: FlankTable, deformation: Deformatio
     k_rig = np.clip(np.searchsorted(rigid.radius, rc), 0, len(rigid.radius) - 1)
     normal = rotate(flex.normals[j], ang)
     arm = np.abs(cross2(X, normal))
-    edge = use | (k_rig >= len(rigid.radius) - 1)
+    edge = use | (k_rig >= len(rigid.radius) - 1) | (flex.sharp_tip & (j >= n - 1))
+    flex_arc = flex.arc
     return ContactPoints(gap * rigid_pitch_radius, rc, flex.curvature[j],
                          np.interp(rc, rigid.radius, rigid.curvature), arm, flex.radius[j] - root_radius,
                          flex.normals[j, 0], flex.labels[j], rigid.labels[k_rig], edge,
-                         np.interp(rc, rigid.radius, rigid.arc))
+                         np.interp(rc, rigid.radius, rigid.arc), flex_arc[-1] - flex_arc[j])
 
 
 def hertz_line_contact(load_per_length: np.ndarray, curvature_sum: np.ndarray, contact_modulus: float,

@@ -223,9 +223,11 @@ class DriveRating:
                 # (load-independent, so every criterion stays monotonic in the torque)
                 zone = 2.0 * self.contact_allowable / self.e_star / np.maximum(
                     cp.flex_curvature + cp.rigid_curvature, 1.0 / self.contact_cap_radius)
-                at_edge = cp.edge | (cp.corner_distance < zone)
-                # an edge (the rigid tooth's tip corner) is not a Hertzian contact: kept apart, with the
-                # pressure it would have if rounded to the adjacent arc
+                at_edge = (cp.edge | (self.rigid_table.sharp_tip & (cp.corner_distance < zone))
+                           | (self.flex_table.sharp_tip & (cp.flex_corner_distance < zone)))
+                # a sharp edge (a tooth's tip corner, tip_edge_radius = 0) is not a Hertzian contact: kept
+                # apart, with the pressure it would have if rounded to the adjacent arc; a rounded tip edge is
+                # rated by Hertz with its own radius
                 sig_h[idx[:, 0], idx[:, 1]] = np.where(at_edge, 0.0, p)
                 on_edge[idx[:, 0], idx[:, 1]] = at_edge & (ft > 0)
                 p_edge[idx[:, 0], idx[:, 1]] = np.where(at_edge, p, 0.0)
@@ -328,13 +330,16 @@ class DriveRating:
         return float(torque)
 
     def _edge_report(self, case: LoadCase) -> dict[str, Any]:
-        """Loaded pairs touching the rigid tooth's tip corner: not Hertzian, not in the contact criterion."""
+        """Loaded pairs touching a sharp tip corner (an edge set to 0): not Hertzian, not in the contact criterion."""
         per = {n: case.edge[n] for n, _, _ in self.sections}
         loaded = {n: int(e.sum(axis=1).max(initial=0)) for n, e in per.items()}
         forces = [case.forces[n][e] for n, e in per.items() if e.any()]
-        return {"what": "loaded pairs whose contact is the rigid tooth's tip corner, or nearer to it than the Hertz "
-                        "half width at the allowable stress, 2 p_allow R / E* (edge contact: Hertz does not apply; "
-                        "excluded from the contact criterion, which rates flank contacts)",
+        return {"what": "loaded pairs whose contact is a sharp tooth tip corner (flexspline.tip_edge_radius or "
+                        "rigid.tip_edge_radius = 0), or nearer to it than the Hertz half width at the allowable "
+                        "stress, 2 p_allow R / E* (edge contact: Hertz does not apply; excluded from the contact "
+                        "criterion, which rates flank contacts; a rounded tip edge is rated by Hertz with its radius)",
+                "sharp_tip_edges": [part for part, table in (("flexspline", self.flex_table),
+                                                             ("rigid", self.rigid_table)) if table.sharp_tip],
                 "pairs_max_per_section": loaded,
                 "share_of_torque_max": float(max((case.forces[n] * e).sum(axis=1).max(initial=0.0)
                                                  / max(case.forces[n].sum(axis=1).max(initial=0.0), 1e-300)

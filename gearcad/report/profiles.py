@@ -12,7 +12,7 @@ import numpy as np
 
 from gearcad.geometry.chain import ProfileSet
 from gearcad.geometry.curves import ProfilePoints
-from gearcad.geometry.roots import MIN_ROOT_CURVATURE_RADIUS_MODULES, RootCurvature, root_curvatures
+from gearcad.geometry.roots import MIN_ROOT_CURVATURE_RADIUS_MODULES, RootCurvature, root_curvatures, tip_curvatures
 
 __all__ = ["PROFILE_FILES", "profile_report", "sampled_profiles", "write_profile_csvs"]
 
@@ -75,6 +75,7 @@ def profile_report(ps: ProfileSet, roots: dict[str, RootCurvature] | None = None
     ``roots``: the parts' root curvature (:func:`gearcad.geometry.roots.root_curvatures`), computed here if None.
     """
     roots = root_curvatures(ps) if roots is None else roots
+    tips = tip_curvatures(ps)
     d, rack, fit = ps.design, ps.design.rack, ps.rigid_fit
     m = d.module
     s1 = np.array([1.0, -1.0])
@@ -123,6 +124,7 @@ def profile_report(ps: ProfileSet, roots: dict[str, RootCurvature] | None = None
             "involute_base_radius_mm": base_radius,
             "undercut": [u.as_dict() for u in ps.undercuts.get("flexspline", [])],
             "root_min_curvature_radius_mm": roots["flexspline"].radius,
+            "tip_min_curvature_radius_mm": tips["flexspline"].radius,
         },
         "rigid": {
             "pitch_radius_mm": d.rigid_pitch_radius,
@@ -131,6 +133,7 @@ def profile_report(ps: ProfileSet, roots: dict[str, RootCurvature] | None = None
             "rolling_radii_mm": list(d.rolling_radii),
             "undercut": [u.as_dict() for u in ps.undercuts.get("rigid_theoretical", [])],
             "root_min_curvature_radius_mm": roots["rigid"].radius,
+            "tip_min_curvature_radius_mm": tips["rigid"].radius,
         },
         "rigid_theoretical": {
             "tip_radius_mm": theo["tip_radius"],
@@ -166,6 +169,7 @@ def profile_report(ps: ProfileSet, roots: dict[str, RootCurvature] | None = None
             "roundtrip_max_mm": ps.roundtrip_max,
             "undercut": [u.as_dict() for u in ps.undercuts.get("cutter", [])],
             "root_min_curvature_radius_mm": roots["cutter"].radius,
+            "tip_min_curvature_radius_mm": tips["cutter"].radius,
         },
         "root_curvature": {
             "region": "each part's tooth outline between its root circle and its pitch circle (the dedendum); "

@@ -94,7 +94,7 @@ def governing_contact(rating: DriveRating, case: LoadCase) -> dict[str, Any]:
         force = float(case.forces[name][a, z])
         curvature = float(cp.flex_curvature[j] + cp.rigid_curvature[j])
         best = {"section": name, "contact_stress_mpa": float(stress[a, z]),
-                "tooth_angle_from_major_axis_deg": float(np.degrees(rating.setup.sweeps[name].phase[a, z])),
+                "tooth_angle_from_major_axis_deg": float(np.degrees(rating.setup.sweeps[name].from_major_axis[a, z])),
                 "flexspline_segment": str(cp.flex_label[j]), "rigid_segment": str(cp.rigid_label[j]),
                 "relative_radius_mm": 1.0 / max(curvature, 1.0 / rating.contact_cap_radius),
                 "normal_load_n_per_mm": force * rating.setup.rigid_pitch_radius / float(cp.arm[j]) / rating.slice_width}
@@ -164,6 +164,11 @@ def rating_analysis(ps: ProfileSet, plots: Path | None = None) -> tuple[dict[str
     rr = rate(d, ps.flexspline, ps.meshing, torque)
     rep = rr.rating.report(rr.case, rr.rated_torque, rr.rated_by)
     rep["configured_torque_nm"] = torque
+    contact_rated = rr.rated_by["contact"]
+    rep["contact"]["governing_at_rated_torque"] = (
+        {"torque_nm": contact_rated, **governing_contact(rr.rating, rr.rating.at(contact_rated))}
+        if 0.0 < contact_rated < float("inf") else {})
+    rep["fatigue"]["safety_factor_without_torque"] = rr.rating.at(0.0).min_fatigue_factor()
     rep["min_safety_factor"] = rr.min_safety_factor
     rep["governing"] = rr.governing
     rep["meets_targets"] = rr.meets_targets
@@ -188,9 +193,12 @@ def rating_findings(rating: dict[str, Any] | None) -> list[str]:
     fat, con = rating["fatigue"], rating["contact"]
     out = []
     if fat["min_safety_factor"] < fat["target"]:
+        alone = fat.get("safety_factor_without_torque")
+        why = (f"; the deformation alone leaves {alone:.2f} (no torque): a thinner rim or a smaller w0 is needed"
+               if alone is not None and alone < fat["target"] else "")
         out.append(f"rating: flexspline fatigue/yield safety factor {fat['min_safety_factor']:.2f} below the target "
                    f"{fat['target']:g} at {rating['configured_torque_nm']:g} N·m ({fat['governing_location']}); rated "
-                   f"torque {rating['rated_torque_nm']:.3g} N·m")
+                   f"torque {rating['rated_torque_nm']:.3g} N·m{why}")
     sf = con.get("safety_factor")
     if sf is not None and sf < con["target"]:
         out.append(f"rating: contact safety factor {sf:.2f} below the target {con['target']:g} at "
